@@ -63,6 +63,10 @@ class Decomposition:
     def sum(self, value):
         return value if self.serial else self.comm.allreduce(value, op=MPI.SUM)
 
+    def allgather(self, value) -> list:
+        """Every rank's `value`, in rank order."""
+        return [value] if self.serial else self.comm.allgather(value)
+
     def row_offset(self, n_owned: int) -> int:
         """First global row of this rank: exclusive scan of the owned counts."""
         if self.serial:

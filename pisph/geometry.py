@@ -12,8 +12,9 @@ import math
 
 import numpy as np
 
+from .errors import SceneError
 from .kernels import SUPPORT_RADIUS, kernel_id, kernel_value
-from .particles import DUMMY, FLUID, WALL, Particles
+from .particles import DUMMY, FLUID, PADDLE, WALL, Particles
 from .scene import Scene
 
 
@@ -50,7 +51,7 @@ def build_particles(scene: Scene) -> Particles:
     fx, fz = np.concatenate(xs), np.concatenate(zs)
     _check_overlap(fx, fz, dx)
 
-    bx, bz, bkind, bnx, bnz = _tank_walls(scene)
+    bx, bz, bkind, bnx, bnz, bbody = _tank_walls(scene)
     n_fluid = fx.size
     n = n_fluid + bx.size
     kind = np.concatenate([np.full(n_fluid, FLUID, np.int8), bkind])
@@ -63,13 +64,13 @@ def build_particles(scene: Scene) -> Particles:
     p.gid[:] = np.arange(n)
     p.normal_x[n_fluid:] = bnx
     p.normal_z[n_fluid:] = bnz
+    p.body[n_fluid:] = bbody
     return p
 
 
 def _check_overlap(x: np.ndarray, z: np.ndarray, dx: float) -> None:
     cells = np.stack([np.floor(x / dx), np.floor(z / dx)], axis=1)
     if np.unique(cells, axis=0).shape[0] != cells.shape[0]:
-        from .errors import SceneError
         raise SceneError("fluid: fluid blocks overlap")
 
 
@@ -77,7 +78,9 @@ def _tank_walls(scene: Scene):
     """Wall and dummy particles of the tank: the floor, the side walls (not in a periodic tank)
     and the lid (if asked), each with the kernel support filled behind it.
 
-    Returns positions, kinds and unit normals into the tank (diagonal in the corners).
+    With a wave maker, the left wall above the floor is the piston (body PADDLE): it slides in +x
+    over the floor, which runs under it. Returns positions, kinds, unit normals into the tank
+    (diagonal in the corners) and bodies.
     """
     dx, tank = scene.dx, scene.tank
     layers = wall_layers(scene)
@@ -99,4 +102,7 @@ def _tank_walls(scene: Scene):
     first = np.where(i < 0, i == -1, np.where(i >= nx, i == nx, True)) & np.where(j < 0, j == -1, np.where(j >= nz, j == nz, True))
     kind = np.where(first, WALL, DUMMY).astype(np.int8)
     norm = np.hypot(normal_x, normal_z)
-    return (i + 0.5) * dx, (j + 0.5) * dx, kind, normal_x / norm, normal_z / norm
+    body = np.zeros(i.size, np.int8)
+    if scene.wave_maker is not None:
+        body[(i < 0) & (j >= 0)] = PADDLE
+    return (i + 0.5) * dx, (j + 0.5) * dx, kind, normal_x / norm, normal_z / norm, body

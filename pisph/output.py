@@ -5,6 +5,11 @@
   flushed after every snapshot so a run that fails keeps what it wrote.
 - `timeseries.csv`: one row per step (time, dt, PPE iterations, energies, volume,
   largest speed, surge front, wall penetration).
+- instruments (when the scene has any), rewritten at every snapshot and at the end:
+  `gauges.csv` (eta [m] per gauge), `probes.csv` (p and p - p_hydrostatic [Pa] per probe),
+  `crest.csv` (max eta and its x), `crest_envelope.csv` (max over time of eta(x)),
+  `profiles.csv` (u, w [m/s] along z per profile and time), and the same arrays in
+  `particles.h5` under `/instruments`.
 - `summary.json`: totals at the end (or at the failure, with its message).
 - `run_info.json`: command, scene, versions, rank count, PETSc options.
 """
@@ -72,6 +77,55 @@ class OutputWriter:
         self._h5.flush()
         self._series.flush()
         self.frames += 1
+
+    def instruments(self, records: dict) -> None:
+        """Write what the instruments measured so far (rank 0; `records` from `InstrumentSet.records`)."""
+        if not self.root:
+            return
+        time = records["time"]
+        gauges, probes = records["gauges"], records["probes"]
+        if gauges:
+            self._table("gauges.csv", ["time", *gauges], [time, *gauges.values()])
+        if probes:
+            names = [f"{name}_{part}" for name in probes for part in ("p", "p_dynamic")]
+            self._table("probes.csv", ["time", *names], [time, *(v[:, k] for v in probes.values() for k in (0, 1))])
+        crest = records.get("crest")
+        if crest is not None:
+            self._table("crest.csv", ["time", "eta_max", "x_of_max"], [time, crest["eta_max"], crest["x_of_max"]])
+            self._table("crest_envelope.csv", ["x", "eta_max"], [crest["x"], crest["envelope"]])
+        rows = [(name, rec["requested_time"], rec["time"], z, u, w)
+                for name, recs in records["profiles"].items() for rec in recs
+                for z, u, w in zip(rec["z"], rec["u"], rec["w"])]
+        if records["profiles"]:
+            with open(self.directory / "profiles.csv", "w", newline="") as f:
+                writer = csv.writer(f)
+                writer.writerow(["name", "requested_time", "time", "z", "u", "w"])
+                writer.writerows(rows)
+        if "instruments" in self._h5:
+            del self._h5["instruments"]
+        group = self._h5.create_group("instruments")
+        group.create_dataset("time", data=time)
+        for name, values in gauges.items():
+            group.create_dataset(f"gauges/{name}", data=values)
+        for name, values in probes.items():
+            group.create_dataset(f"probes/{name}/p", data=values[:, 0])
+            group.create_dataset(f"probes/{name}/p_dynamic", data=values[:, 1])
+        if crest is not None:
+            for key, values in crest.items():
+                group.create_dataset(f"crest/{key}", data=values)
+        for name, recs in records["profiles"].items():
+            for k, rec in enumerate(recs):
+                sub = group.create_group(f"profiles/{name}/{k:03d}")
+                sub.attrs["time"], sub.attrs["requested_time"] = rec["time"], rec["requested_time"]
+                for key in ("z", "u", "w", "fluid_weight"):
+                    sub.create_dataset(key, data=rec[key])
+        self._h5.flush()
+
+    def _table(self, filename: str, header: list[str], columns: list[np.ndarray]) -> None:
+        with open(self.directory / filename, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(header)
+            writer.writerows(zip(*(np.asarray(c).tolist() for c in columns)))
 
     def series_row(self, row: dict[str, float]) -> None:
         if self.root:

@@ -12,6 +12,8 @@ FLUID = 0
 WALL = 1  # the wall layer next to the fluid
 DUMMY = 2  # layers behind the wall that fill the kernel support
 KIND_NAMES = {FLUID: "fluid", WALL: "wall", DUMMY: "dummy"}
+FIXED = 0  # body of fluid particles and of walls that do not move
+PADDLE = 1  # body of the wave maker's wall and dummy particles
 
 # name -> (dtype, meaning)
 FIELDS: dict[str, tuple[type, str]] = {
@@ -27,6 +29,7 @@ FIELDS: dict[str, tuple[type, str]] = {
     "normal_x": (np.float64, "for WALL and DUMMY: unit wall normal into the fluid, x; else 0"),
     "normal_z": (np.float64, "for WALL and DUMMY: unit wall normal into the fluid, z; else 0"),
     "free_surface": (np.bool_, "free-surface flag of the last step"),
+    "body": (np.int8, "FIXED, or PADDLE for the wave maker's solid particles"),
 }
 
 

@@ -7,7 +7,7 @@ from time import perf_counter
 from petsc4py import PETSc
 
 STAGES = ("neighbours", "halo_exchange", "migration", "operators", "ppe_assembly", "amg_setup", "krylov_solve",
-          "other")
+          "instruments", "other")
 
 
 class StageTimers:

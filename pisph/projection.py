@@ -41,7 +41,7 @@ from . import operators
 from .free_surface import detect_free_surface
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, build_neighbour_list
-from .particles import FLUID, Particles
+from .particles import FLUID, PADDLE, Particles
 from .ppe_assembly import assemble_ppe
 from .pressure_solve import PressureSolver
 from .profiling import StageTimers
@@ -120,10 +120,12 @@ class Projection:
             else:
                 source = operators.velocity_divergence(nl.offsets, nl.indices, x_star, z_star, u_star, w_star, p.mass,
                                                        rho_ref, p.kind, self.h, self.kernel, n) / dt
-            weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, x_star, z_star, p.u, p.w, p.kind,
-                                                     p.normal_x, p.normal_z, rho0, g, dt, self.h, self.kernel)
             source = self._closed_domain(surface, source, p, n)
         rho_star, surface = self._local(rho_star, total), self._local(surface, total)
+        with self.timers.stage("operators"):
+            weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, x_star, z_star, p.u, p.w, p.kind,
+                                                     p.normal_x, p.normal_z, rho0, g, dt, self.h, self.kernel,
+                                                     self._impact_weights(p, surface))
         self._exchange(weight_sum, wall_constant)
 
         pressure = self._solve(p, nl, x_star, z_star, rho_ref, surface, source, weight_sum, wall_constant, p.p, n)
@@ -134,8 +136,12 @@ class Projection:
             gx, gz = self._gradient(p, nl, x_star, z_star, pressure, rho_star, rho_ref, n)
             u_new = np.where(fluid[:n], u_star[:n] - gx * dt, p.u[:n])
             w_new = np.where(fluid[:n], w_star[:n] - gz * dt, p.w[:n])
-            p.x[:n] = np.where(fluid[:n], p.x[:n] + 0.5 * (u_new + p.u[:n]) * dt, p.x[:n])
-            p.z[:n] = np.where(fluid[:n], p.z[:n] + 0.5 * (w_new + p.w[:n]) * dt, p.z[:n])
+            if sc.solver.position_update == "trapezoid":  # Eq. (13)
+                step_u, step_w = 0.5 * (u_new + p.u[:n]), 0.5 * (w_new + p.w[:n])
+            else:  # r_{n+1} = r_n + u_{n+1} dt = r* - grad(P) dt^2 / rho0: where the PPE put the particles
+                step_u, step_w = u_new, w_new
+            p.x[:n] = np.where(fluid[:n], p.x[:n] + step_u * dt, p.x[:n])
+            p.z[:n] = np.where(fluid[:n], p.z[:n] + step_w * dt, p.z[:n])
             p.u[:n], p.w[:n] = u_new, w_new
             p.p, p.rho, p.free_surface = pressure, rho_star, surface
         self._exchange_positions(p)
@@ -145,6 +151,29 @@ class Projection:
             self._correct_density(p, nl, n, dt, surface, rho_ref)
             nl = self.cover(nl, anchor, p.x, p.z)
         return nl
+
+    def _impact_weights(self, p: Particles, surface: np.ndarray) -> np.ndarray:
+        """Weights of the impact term in the wall pressure, per wall and per fluid particle: a pair counts
+        the larger of its two (`wall_pressure.wall_weights`; `solver.wall_impact` overrides them all).
+
+        The divergence-free source needs the term for every pair: nothing else keeps fluid out of a
+        wall. The density-invariant source answers an interior particle's approach to a fixed wall
+        through rho* already, and counting it twice made still water in a shallow flume grow a long
+        wave from the side wall (kinetic energy x300 in 2.3 s, dx = d/10). There the weight is 1
+        - for surface particles: they have P = 0 and no density condition, so nothing else keeps
+          them out of a wall (without it they were thrown off a piston at 2-3 times its speed);
+        - for the particles of a moving body (the piston), over the whole run: with rho* alone, or
+          with the term faded out as the piston stops, fluid walked into it or through the floor
+          at its foot (t = 1.2-2.4 s in `solitary_flat`, A/d = 0.2, dx = d/20); and 0 for the others.
+        """
+        sc = self.scene.solver
+        if sc.wall_impact >= 0:
+            return np.full(len(p), sc.wall_impact)
+        if sc.ppe_source == "divergence_free":
+            return np.ones(len(p))
+        weights = surface.astype(np.float64)
+        weights[p.body == PADDLE] = 1.0
+        return weights
 
     def _closed_domain(self, surface: np.ndarray, source: np.ndarray, p: Particles, n: int) -> np.ndarray:
         """A closed domain (no free surface) fixes the pressure only up to a constant, and its PPE has
@@ -177,7 +206,8 @@ class Projection:
                 source = self._compatible(source, p, n, surface)
             # Zero-gradient walls: the correction moves particles, it carries no gravity or impact.
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
-                                                     p.normal_z, rho0, 0.0, dt, self.h, self.kernel, 0.0)
+                                                     p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
+                                                     np.zeros(len(p)))
         self._exchange(weight_sum, wall_constant)
         q = self._solve(p, nl, p.x, p.z, rho_ref, surface, source, weight_sum, wall_constant, None, n)
         with self.timers.stage("operators"):

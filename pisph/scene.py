@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,10 @@ H_FACTOR_RANGE = (1.0, 1.8)
 COURANT_RANGE = (0.1, 0.5)
 PPE_SOURCES = ("density_invariant", "divergence_free")
 PRESSURE_GRADIENTS = ("corrected", "symmetric")
+POSITION_UPDATES = ("trapezoid", "projected")
+WAVE_MAKERS = ("solitary",)
+DAMPING_PROFILES = ("smooth", "paper")
+GAUGE_METHODS = ("column", "nearest_surface")
 
 
 def _positive(value: float, key: str) -> None:
@@ -105,16 +110,27 @@ class Solver:
     ksp_rtol: float = 1.0e-8
     ksp_max_it: int = 500
     amg_reuse: int = 10  # solves that share one BoomerAMG set-up (1: a new set-up every solve)
+    # Weight of the impact term rho (v_n / dt) d of the wall pressure (`wall_pressure.py`), in [0, 1] for every
+    # fluid particle; negative: automatic (`Projection._impact_weights`: 1 for every fluid particle with the
+    # divergence-free source, only for free-surface particles with the density-invariant one).
+    wall_impact: float = -1.0
+    # Position update: "trapezoid" is the paper's Eq. (13), r += (u_n + u_{n+1}) dt / 2; "projected" is
+    # r += u_{n+1} dt, the positions at which the density-invariant PPE made rho = rho0.
+    position_update: str = "trapezoid"
 
     def __post_init__(self) -> None:
         if self.ppe_source not in PPE_SOURCES:
             raise SceneError(f"solver.ppe_source: must be one of {PPE_SOURCES}, got {self.ppe_source!r}")
+        if self.position_update not in POSITION_UPDATES:
+            raise SceneError(f"solver.position_update: must be one of {POSITION_UPDATES}, got {self.position_update!r}")
         if self.pressure_gradient not in PRESSURE_GRADIENTS:
             raise SceneError(f"solver.pressure_gradient: must be one of {PRESSURE_GRADIENTS}, "
                              f"got {self.pressure_gradient!r}")
         _in_range(self.gradient_eigenvalue_floor, 0.1, 1.0, "solver.gradient_eigenvalue_floor")
         _in_range(self.free_surface_ratio, 0.5, 1.0, "solver.free_surface_ratio", open_low=True)
         _in_range(self.ksp_rtol, 0.0, 1.0e-2, "solver.ksp_rtol", open_low=True)
+        if not (math.isfinite(self.wall_impact) and self.wall_impact <= 1.0):
+            raise SceneError(f"solver.wall_impact: must be in [0, 1] (or negative for automatic), got {self.wall_impact!r}")
         if not (isinstance(self.ksp_max_it, int) and self.ksp_max_it >= 1):
             raise SceneError(f"solver.ksp_max_it: must be a positive integer, got {self.ksp_max_it!r}")
         if not (isinstance(self.amg_reuse, int) and 1 <= self.amg_reuse <= 1000):
@@ -128,10 +144,13 @@ class Shifting:
     enabled: bool = False
     coefficient: float = 2.0  # A
     max_fraction: float = 0.2  # |shift| capped at this fraction of dx
+    reference_speed: float = 0.0  # U_ref [m/s]: D uses max(|u|, U_ref), so slow fluid is shifted too
 
     def __post_init__(self) -> None:
         _in_range(self.coefficient, 0.0, 10.0, "shifting.coefficient", open_low=True)
         _in_range(self.max_fraction, 0.0, 1.0, "shifting.max_fraction", open_low=True)
+        if not (math.isfinite(self.reference_speed) and self.reference_speed >= 0):
+            raise SceneError(f"shifting.reference_speed: must be >= 0, got {self.reference_speed!r}")
 
 
 @dataclass(frozen=True)
@@ -142,6 +161,122 @@ class Output:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.interval) and self.interval >= 0):
             raise SceneError(f"output.interval: must be >= 0, got {self.interval!r}")
+
+
+@dataclass(frozen=True)
+class WaveMaker:
+    """A piston at the left end of the tank (x = 0) making one solitary wave (`wave_maker.py`).
+
+    The depth is the still-water level at the piston (the top of the fluid block there)."""
+
+    amplitude: float  # A [m]
+    kind: str = "solitary"
+
+    def __post_init__(self) -> None:
+        _positive(self.amplitude, "wave_maker.amplitude")
+        if self.kind not in WAVE_MAKERS:
+            raise SceneError(f"wave_maker.kind: must be one of {WAVE_MAKERS}, got {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class Damping:
+    """A damping zone at the downstream end of the tank, `length` long (`damping.py`).
+
+    profile "paper": u *= 1 - exp(-beta (L - (x - x0))) every step (Eq. 25-26, beta in 1/m);
+    profile "smooth": du/dt = -sigma(x) u with sigma rising as s^2 from 0 at the zone start to
+    `beta` sqrt(g / d) at the end wall (s = (x - x0) / L), integrated exactly over a step."""
+
+    length: float
+    beta: float = 2.0
+    profile: str = "smooth"
+
+    def __post_init__(self) -> None:
+        _positive(self.length, "damping.length")
+        _positive(self.beta, "damping.beta")
+        if self.profile not in DAMPING_PROFILES:
+            raise SceneError(f"damping.profile: must be one of {DAMPING_PROFILES}, got {self.profile!r}")
+
+
+@dataclass(frozen=True)
+class Gauge:
+    """Free-surface elevation eta(t) above the still-water level at x (`instruments.py`)."""
+
+    name: str
+    x: float
+    method: str = "column"  # kernel-integrated water column; or "nearest_surface" (the paper's)
+
+    def __post_init__(self) -> None:
+        _name(self.name, "gauge")
+        if self.method not in GAUGE_METHODS:
+            raise SceneError(f"gauge {self.name}: method must be one of {GAUGE_METHODS}, got {self.method!r}")
+
+
+@dataclass(frozen=True)
+class Probe:
+    """Pressure and dynamic pressure at the point (x, z)."""
+
+    name: str
+    x: float
+    z: float
+
+    def __post_init__(self) -> None:
+        _name(self.name, "probe")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """u(z) and w(z) along the vertical line at x, at the requested times, `points` points from z_min to z_max
+    (z_max < 0: the tank height)."""
+
+    name: str
+    x: float
+    times: tuple[float, ...]
+    points: int = 40
+    z_min: float = 0.0
+    z_max: float = -1.0
+
+    def __post_init__(self) -> None:
+        _name(self.name, "profile")
+        if not self.times or any(not (math.isfinite(t) and t >= 0) for t in self.times):
+            raise SceneError(f"profile {self.name}: times must be a non-empty list of times >= 0")
+        if not (isinstance(self.points, int) and 2 <= self.points <= 10000):
+            raise SceneError(f"profile {self.name}: points must be an integer in [2, 10000], got {self.points!r}")
+
+
+@dataclass(frozen=True)
+class Crest:
+    """Crest tracker: the largest elevation along [x_min, x_max] (x_max < 0: the tank length) and where it is."""
+
+    x_min: float = 0.0
+    x_max: float = -1.0
+
+
+@dataclass(frozen=True)
+class Instruments:
+    """What is measured, every `interval` seconds of simulated time (0: every step)."""
+
+    interval: float = 0.0
+    gauges: tuple[Gauge, ...] = ()
+    probes: tuple[Probe, ...] = ()
+    profiles: tuple[Profile, ...] = ()
+    crest: Crest | None = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.interval) and self.interval >= 0):
+            raise SceneError(f"instruments.interval: must be >= 0, got {self.interval!r}")
+        names = [i.name for i in (*self.gauges, *self.probes, *self.profiles)]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise SceneError(f"instruments: names must be unique, repeated: {', '.join(repeated)}")
+
+    @property
+    def empty(self) -> bool:
+        return not (self.gauges or self.probes or self.profiles or self.crest)
+
+
+def _name(value: str, what: str) -> None:
+    if not (isinstance(value, str) and value and value.replace("_", "").replace("-", "").isalnum()):
+        raise SceneError(f"{what} name: must be letters, digits, '_' or '-', got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -161,6 +296,9 @@ class Scene:
     solver: Solver = field(default_factory=Solver)
     shifting: Shifting = field(default_factory=Shifting)
     output: Output = field(default_factory=Output)
+    wave_maker: WaveMaker | None = None
+    damping: Damping | None = None
+    instruments: Instruments = field(default_factory=Instruments)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
@@ -184,6 +322,70 @@ class Scene:
                     raise SceneError(f"fluid[{k}]: extent in {name} ({size}) is smaller than dx ({self.dx})")
         if self.dx > min(self.tank.length, self.tank.height) / 4:
             raise SceneError(f"dx: {self.dx} is too coarse for a tank of {self.tank.length} x {self.tank.height}")
+        self._check_flume()
+        self._check_instruments()
+
+    @property
+    def still_water_depth(self) -> float:
+        """Top of the fluid block at the left end of the tank (the still-water level at the wave maker) [m]."""
+        at_left = [b for b in self.fluid if b.x_min <= 0.5 * self.dx]
+        return max((b.z_max for b in at_left), default=max(b.z_max for b in self.fluid))
+
+    def damping_start(self) -> float:
+        """x where the damping zone begins (the tank length without one) [m]."""
+        return self.tank.length - self.damping.length if self.damping else self.tank.length
+
+    def paddle(self):
+        """The `wave_maker.SolitaryPaddle` of the scene, or None."""
+        if self.wave_maker is None:
+            return None
+        from .wave_maker import SolitaryPaddle
+        return SolitaryPaddle(self.wave_maker.amplitude, self.still_water_depth, self.physics.gravity)
+
+    def _check_flume(self) -> None:
+        tank = self.tank
+        if (self.wave_maker or self.damping) and tank.periodic:
+            raise SceneError("wave_maker/damping: a periodic tank has no ends for a piston or a damping zone")
+        if self.damping and not self.damping.length < tank.length:
+            raise SceneError(f"damping.length: {self.damping.length} must be shorter than the tank ({tank.length})")
+        if self.wave_maker is None:
+            return
+        from .wave_maker import MAX_AMPLITUDE_RATIO
+        depth = self.still_water_depth
+        if not any(b.x_min <= 0.5 * self.dx and b.z_min <= 0.5 * self.dx for b in self.fluid):
+            raise SceneError("wave_maker: needs a fluid block against the piston (x_min = 0, z_min = 0)")
+        ratio = self.wave_maker.amplitude / depth
+        if ratio > MAX_AMPLITUDE_RATIO:
+            raise SceneError(f"wave_maker.amplitude: A/d = {ratio:.3g} (A = {self.wave_maker.amplitude}, still depth "
+                             f"{depth}) is above {MAX_AMPLITUDE_RATIO}, beyond first-order solitary-wave theory")
+        stroke = self.paddle().stroke
+        room = self.damping_start()
+        if stroke >= room:
+            raise SceneError(f"wave_maker.amplitude: the piston stroke 2A/(kd) = {stroke:.4g} m is longer than the "
+                             f"{room:.4g} m of tank in front of the piston (before any damping zone)")
+        if depth + 2.0 * self.wave_maker.amplitude > tank.height:
+            raise SceneError(f"tank.height: {tank.height} m leaves no room above the crest (d + 2A = "
+                             f"{depth + 2.0 * self.wave_maker.amplitude:.4g} m)")
+
+    def _check_instruments(self) -> None:
+        tank, ins = self.tank, self.instruments
+        for g in ins.gauges:
+            if not 0.0 <= g.x <= tank.length:
+                raise SceneError(f"gauge {g.name}: x = {g.x} lies outside the tank [0, {tank.length}]")
+        for pr in ins.probes:
+            if not (0.0 <= pr.x <= tank.length and 0.0 <= pr.z <= tank.height):
+                raise SceneError(f"probe {pr.name}: ({pr.x}, {pr.z}) lies outside the tank "
+                                 f"[0, {tank.length}] x [0, {tank.height}]")
+        for pf in ins.profiles:
+            z_max = tank.height if pf.z_max < 0 else pf.z_max
+            if not (0.0 <= pf.x <= tank.length and 0.0 <= pf.z_min < z_max <= tank.height):
+                raise SceneError(f"profile {pf.name}: the line x = {pf.x}, z in [{pf.z_min}, {z_max}] is not inside "
+                                 f"the tank [0, {tank.length}] x [0, {tank.height}]")
+        if ins.crest is not None:
+            x_max = tank.length if ins.crest.x_max < 0 else ins.crest.x_max
+            if not 0.0 <= ins.crest.x_min < x_max <= tank.length:
+                raise SceneError(f"instruments.crest: [{ins.crest.x_min}, {x_max}] is not a range inside the tank "
+                                 f"[0, {tank.length}]")
 
     @property
     def h(self) -> float:
@@ -250,6 +452,11 @@ def _build(cls: type, data: Any, where: str) -> Any:
 
 def _coerce(hint: Any, value: Any, key: str) -> Any:
     origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):  # X | None: a missing section is None, a given one is an X
+        if value is None:
+            return None
+        hint = next(arg for arg in typing.get_args(hint) if arg is not type(None))
+        origin = typing.get_origin(hint)
     if dataclasses.is_dataclass(hint):
         return _build(hint, value, key + ".")
     if origin is tuple:

@@ -3,7 +3,8 @@
 Lind, Xu, Stansby & Rogers (2012), J. Comput. Phys. 231: particles move down
 the gradient of particle concentration C = sum_b V_b W_ab,
 
-    dr_a = -D grad C_a,   D = A h |u_a| dt   (Skillen et al. 2013 local form),
+    dr_a = -D grad C_a,   D = A h max(|u_a|, U_ref) dt   (Skillen et al. 2013 local form;
+                                                      U_ref > 0 keeps fluid at rest regular too),
 
 with the tensile term (1 + 0.2 (W_ab / W(dx))^4) inside the gradient sum. At the free
 surface (surface particles and their neighbours) the component normal to the
@@ -23,7 +24,7 @@ from .particles import FLUID
 
 @njit(cache=True)
 def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface, h, kernel, dx,
-                    coefficient, dt, max_shift, n_out):
+                    coefficient, dt, max_shift, n_out, reference_speed=0.0):
     """Shifted positions and velocities (new arrays) of fluid particles a < n_out."""
     w_dx = kernel_value(dx, h, kernel)
     new_x = x[:n_out].copy()
@@ -58,7 +59,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             dudz += vb * (u[b] - u[a]) * gz
             dwdx += vb * (w[b] - w[a]) * gx
             dwdz += vb * (w[b] - w[a]) * gz
-        diffusion = coefficient * h * math.sqrt(u[a] ** 2 + w[a] ** 2) * dt
+        diffusion = coefficient * h * max(math.sqrt(u[a] ** 2 + w[a] ** 2), reference_speed) * dt
         sx = -diffusion * cx
         sz = -diffusion * cz
         if near_surface:

@@ -13,13 +13,15 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .damping import DampingZone
 from .decomposition import Decomposition
 from .diagnostics import fluid_diagnostics
 from .errors import SimulationError
 from .geometry import build_particles
+from .instruments import InstrumentSet
 from .neighbours import NeighbourList
 from .output import OutputWriter
-from .particles import FLUID, Particles, spatial_order
+from .particles import FLUID, PADDLE, Particles, spatial_order
 from .profiling import StageTimers
 from .projection import Projection
 from .scene import Scene
@@ -56,6 +58,12 @@ class Simulation:
         self._post_stages: list[Callable[[NeighbourList, float], None]] = []
         if scene.shifting.enabled:
             self._post_stages.append(self._shift)
+        self.paddle = scene.paddle()  # the wave maker, or None
+        self._paddle_x = self.paddle.position(0.0) if self.paddle else 0.0  # displacement of the trajectory
+        self.damping = (DampingZone(scene.damping, scene.tank.length, scene.still_water_depth, scene.physics.gravity)
+                        if scene.damping else None)
+        self.instruments = InstrumentSet(scene, self.decomposition)
+        self.instruments.sample(0.0, self.particles, self.n_owned, force=True)
         self.output = OutputWriter(output_dir, self.decomposition) if output_dir is not None else None
         self._next_output = 0.0
         self._last_snapshot = -math.inf
@@ -85,7 +93,12 @@ class Simulation:
         t_end = self.scene.t_end if t_end is None else t_end
         wall0 = perf_counter()
         if self.output is not None and self.step_count == 0:
-            self.output.write_run_info(self.scene.to_dict(), {"n_particles": self.decomposition.sum(self.n_owned)})
+            extra = {"n_particles": self.decomposition.sum(self.n_owned)}
+            if self.paddle is not None:
+                extra["wave_maker"] = {"depth": self.paddle.depth, "stroke": self.paddle.stroke,
+                                       "crest_time": self.paddle.crest_time, "duration": self.paddle.duration,
+                                       "celerity": self.paddle.celerity, "wavenumber": self.paddle.wavenumber}
+            self.output.write_run_info(self.scene.to_dict(), extra)
             self._write_snapshot()
         try:
             while self.time < t_end * (1 - 1e-12):
@@ -102,6 +115,8 @@ class Simulation:
             if self.output is not None:
                 if self._last_snapshot != self.time:
                     self._write_snapshot()
+                elif self.instruments.active:
+                    self.output.instruments(self.instruments.records())
                 self.output.finish(summary)
         return summary
 
@@ -143,6 +158,8 @@ class Simulation:
                 # Land on max_dt in equal steps: a sliver of a last step would make the
                 # density-invariant source, (rho0 - rho*)/(rho0 dt^2), read noise as pressure.
                 dt = max_dt / math.ceil(max_dt / dt - 1e-9)
+        if self.paddle is not None:  # the piston's velocity over this step: the analytic one at its end
+            owned.u[owned.body == PADDLE] = self.paddle.velocity(self.time + dt)
         with self.timers.stage("halo_exchange"):
             # Halo: the neighbour-list radius twice over, for the wall particles' own fluid neighbours.
             self.particles = decomposition.build_halo(owned, 2.0 * self.projection.list_radius(max_speed, dt))
@@ -150,6 +167,8 @@ class Simulation:
         nl = self.projection.advance(self.particles, self.n_owned, dt, max_speed)
         for stage in self._post_stages:
             stage(nl, dt)
+        with self.timers.stage("other"):
+            self._flume_stages(dt)
         self.time += dt
         self.step_count += 1
         self.dt = dt
@@ -157,7 +176,20 @@ class Simulation:
             self._check_state()
             self.history.append({"step": self.step_count, "time": self.time, "dt": dt,
                                  "ppe_iterations": self.ppe_iterations, **self.diagnostics()})
+        with self.timers.stage("instruments"):
+            self.instruments.sample(self.time, self.particles, self.n_owned)
         return dt
+
+    def _flume_stages(self, dt: float) -> None:
+        """The piston moves to where its trajectory is at the end of the step (Newton), and the damping
+        zone slows the fluid in it; both on the owned particles."""
+        p, n = self.particles, self.n_owned
+        if self.paddle is not None:
+            position = self.paddle.position(self.time + dt)
+            p.x[:n][p.body[:n] == PADDLE] += position - self._paddle_x
+            self._paddle_x = position
+        if self.damping is not None:
+            self.damping.apply(p.x[:n], p.u[:n], p.w[:n], p.kind[:n] == FLUID, dt)
 
     def summary(self, wall_seconds: float | None = None) -> dict[str, Any]:
         final = self.diagnostics()
@@ -192,7 +224,7 @@ class Simulation:
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,
                                          np.full(len(p), sc.physics.rho0), p.kind, p.free_surface, sc.h,
                                          self.projection.kernel, sc.dx, sc.shifting.coefficient, dt,
-                                         sc.shifting.max_fraction * sc.dx, n)
+                                         sc.shifting.max_fraction * sc.dx, n, sc.shifting.reference_speed)
             p.x[:n], p.z[:n], p.u[:n], p.w[:n] = x, z, u, w
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo_x(p.x)
@@ -212,6 +244,8 @@ class Simulation:
         fluid = np.flatnonzero(p.kind[:self.n_owned] == FLUID)
         x, z = p.x[fluid], p.z[fluid]
         x0, x1, z0, z1 = self._bounds
+        if self.paddle is not None:  # the piston face is at its displacement from x = 0
+            x0 = self._paddle_x - self.paddle.position(0.0) - 0.5 * self.scene.dx
         out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
         speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
         message = None
@@ -231,6 +265,8 @@ class Simulation:
 
     def _write_snapshot(self) -> None:
         self.output.snapshot(self.time, self.step_count, self.fields())
+        if self.instruments.active:
+            self.output.instruments(self.instruments.records())
         self._last_snapshot = self.time
         interval = self.scene.output.interval
         if interval > 0:

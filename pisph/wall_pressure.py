@@ -32,11 +32,12 @@ from .particles import FLUID
 
 
 @njit(cache=True)
-def wall_weights(offsets, indices, x, z, u, w, kind, normal_x, normal_z, rho0, gravity, dt, h, kernel, impact=1.0):
+def wall_weights(offsets, indices, x, z, u, w, kind, normal_x, normal_z, rho0, gravity, dt, h, kernel, impact):
     """(weight_sum, wall_constant) of every solid particle; zeros for fluid.
 
-    u, w: velocities at the start of the step (the wall's for solid particles);
-    impact = 0 leaves out the impact term, gravity = 0 the hydrostatic one."""
+    u, w: velocities at the start of the step (the wall's for solid particles); impact: the
+    weight of the impact term of the pair (s, f) is max(impact[s], impact[f]), so it can be set per
+    wall particle and per fluid particle (0 leaves it out); gravity = 0 leaves out the hydrostatic term."""
     n = x.shape[0]
     weight_sum = np.zeros(n)
     constant = np.zeros(n)
@@ -53,7 +54,7 @@ def wall_weights(offsets, indices, x, z, u, w, kind, normal_x, normal_z, rho0, g
             total += wv
             approach = -((u[f] - u[s]) * normal_x[s] + (w[f] - w[s]) * normal_z[s])
             depth = (x[f] - x[s]) * normal_x[s] + (z[f] - z[s]) * normal_z[s]
-            lift += wv * rho0 * (gravity * (z[f] - z[s]) + impact * approach / dt * depth)
+            lift += wv * rho0 * (gravity * (z[f] - z[s]) + max(impact[s], impact[f]) * approach / dt * depth)
         weight_sum[s] = total
         if total > 0.0:
             constant[s] = lift / total

@@ -1,0 +1,175 @@
+"""Instruments of a scene: wave gauges, pressure probes, velocity profiles and a crest tracker.
+
+All of them read the owned particles of every rank (sums reduced over the ranks,
+candidates gathered), so a gauge on a slab boundary reads what it reads on one
+rank. Elevations are above the still-water level d of the scene.
+
+Wave gauge methods:
+- "column" (the default): eta = D(x) - d with D the kernel-integrated water column
+  (`interpolation.column_depth`). It counts every fluid particle under the gauge, so it
+  does not jump when the surface flag of a particle flickers, and it is smooth over 2h.
+- "nearest_surface" (the paper's): the mean height of the three surface particles
+  nearest to the gauge line, plus dx/2 (a particle's centre lies half a spacing below
+  the surface of its cell). It follows the particle noise of the surface.
+Both need a single-valued surface (no overturning); a splash over the gauge counts as water.
+
+Pressure probe: Shepard interpolation over fluid and solid particles (the solids carry
+the extrapolated wall pressure, so a probe next to a wall keeps a full support),
+p = sum V_b p_b W / sum V_b W; dynamic pressure p - rho0 g (d - z). Velocity profiles
+interpolate over the fluid only. A point whose fluid weight sum_fluid V_b W is below
+WET_FRACTION of a full support reads NaN (dry, or out of the fluid's reach).
+
+Crest tracker: eta on a line of points dx apart along [x_min, x_max] with the column
+method; records max eta and its x at every sample, and the envelope max_t eta(x).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .interpolation import column_depth, point_sums
+from .kernels import kernel_id
+from .particles import FLUID, Particles
+from .scene import Scene
+
+WET_FRACTION = 0.2  # a full support sums to 1; at a flat free surface about 0.5, at a fluid corner 0.25
+NEAREST_COUNT = 3  # surface particles averaged by the paper's gauge
+
+
+class InstrumentSet:
+    """Samples the scene's instruments; `records()` gives what was measured so far (on every rank)."""
+
+    def __init__(self, scene: Scene, decomposition) -> None:
+        self.scene = scene
+        self.decomposition = decomposition
+        self.spec = scene.instruments
+        self.depth = scene.still_water_depth
+        self.kernel = kernel_id(scene.kernel)
+        tank = scene.tank
+        self.times: list[float] = []
+        self.gauge_series: dict[str, list[float]] = {g.name: [] for g in self.spec.gauges}
+        self.probe_series: dict[str, list[tuple[float, float]]] = {p.name: [] for p in self.spec.probes}
+        self.profile_records: dict[str, list[dict[str, np.ndarray | float]]] = {p.name: [] for p in self.spec.profiles}
+        self._profile_points = {}
+        for pf in self.spec.profiles:
+            z_max = tank.height if pf.z_max < 0 else pf.z_max
+            self._profile_points[pf.name] = np.linspace(pf.z_min, z_max, pf.points)
+        self._next_profile = {pf.name: 0 for pf in self.spec.profiles}
+        self.crest_series: list[tuple[float, float]] = []  # (max eta, x of it)
+        self.crest_x = np.zeros(0)
+        self.envelope = np.zeros(0)
+        if self.spec.crest is not None:
+            x_max = tank.length if self.spec.crest.x_max < 0 else self.spec.crest.x_max
+            count = int(np.floor((x_max - self.spec.crest.x_min) / scene.dx + 1e-9)) + 1
+            self.crest_x = self.spec.crest.x_min + scene.dx * np.arange(count)
+            self.envelope = np.full(count, -np.inf)
+        self._next_time = 0.0
+
+    @property
+    def active(self) -> bool:
+        return not self.spec.empty
+
+    # -- sampling --------------------------------------------------------------------------
+    def sample(self, time: float, p: Particles, n: int, force: bool = False) -> bool:
+        """Measure if a sample is due at `time` (collective: every rank calls it at the same time)."""
+        if not self.active:
+            return False
+        due = force or time >= self._next_time - 1e-12
+        profiles_due = [pf for pf in self.spec.profiles
+                        if self._next_profile[pf.name] < len(pf.times)
+                        and time >= pf.times[self._next_profile[pf.name]] - 1e-12]
+        if not (due or profiles_due):
+            return False
+        if due:
+            self._sample_series(time, p, n)
+            interval = self.spec.interval
+            self._next_time = (np.floor(time / interval + 1e-9) + 1) * interval if interval > 0 else time
+        for pf in profiles_due:
+            self._sample_profile(pf, time, p, n)
+        return True
+
+    def _sample_series(self, time: float, p: Particles, n: int) -> None:
+        self.times.append(time)
+        column = [g for g in self.spec.gauges if g.method == "column"]
+        xs = np.array([g.x for g in column] + list(self.crest_x))
+        depth = self._column(xs, p, n) - self.depth
+        for g, eta in zip(column, depth[:len(column)]):
+            self.gauge_series[g.name].append(float(eta))
+        for g in self.spec.gauges:
+            if g.method == "nearest_surface":
+                self.gauge_series[g.name].append(self._nearest_surface(g.x, p, n))
+        if self.crest_x.size:
+            eta = depth[len(column):]
+            k = int(np.argmax(eta))
+            self.crest_series.append((float(eta[k]), float(self.crest_x[k])))
+            np.maximum(self.envelope, eta, out=self.envelope)
+        if self.spec.probes:
+            px = np.array([pr.x for pr in self.spec.probes])
+            pz = np.array([pr.z for pr in self.spec.probes])
+            (pressure,), _ = self._interpolate(px, pz, p, n, [p.p], over_fluid=False)
+            g, rho0 = self.scene.physics.gravity, self.scene.physics.rho0
+            for pr, value in zip(self.spec.probes, pressure):
+                self.probe_series[pr.name].append((float(value), float(value - rho0 * g * (self.depth - pr.z))))
+
+    def _sample_profile(self, pf, time: float, p: Particles, n: int) -> None:
+        z = self._profile_points[pf.name]
+        (u, w), weight = self._interpolate(np.full(z.size, pf.x), z, p, n, [p.u, p.w], over_fluid=True)
+        requested = pf.times[self._next_profile[pf.name]]
+        self.profile_records[pf.name].append({"requested_time": requested, "time": time, "z": z.copy(),
+                                              "u": u, "w": w, "fluid_weight": weight})
+        self._next_profile[pf.name] += 1
+        while self._next_profile[pf.name] < len(pf.times) and time >= pf.times[self._next_profile[pf.name]] - 1e-12:
+            self._next_profile[pf.name] += 1  # two requested times inside one step: the first one is recorded
+
+    # -- the measurements -----------------------------------------------------------------------
+    def _column(self, xs: np.ndarray, p: Particles, n: int) -> np.ndarray:
+        order = np.argsort(xs, kind="stable")
+        local = column_depth(xs[order], p.x, p.kind, n, self.scene.dx ** 2, self.scene.h)
+        total = self.decomposition.sum(local)
+        depth = np.empty_like(total)
+        depth[order] = total
+        return depth
+
+    def _nearest_surface(self, x: float, p: Particles, n: int) -> float:
+        """Mean z of the NEAREST_COUNT surface particles nearest the line x (all ranks), + dx/2 - d."""
+        candidates = np.flatnonzero((p.kind[:n] == FLUID) & p.free_surface[:n])
+        distance = np.abs(p.x[candidates] - x)
+        keep = candidates[np.lexsort((p.gid[candidates], distance))[:NEAREST_COUNT]]
+        mine = (np.abs(p.x[keep] - x), p.gid[keep], p.z[keep])
+        pieces = self.decomposition.allgather(mine)
+        distance = np.concatenate([piece[0] for piece in pieces])
+        gid = np.concatenate([piece[1] for piece in pieces])
+        z = np.concatenate([piece[2] for piece in pieces])
+        if z.size == 0:
+            return float("nan")
+        best = np.lexsort((gid, distance))[:NEAREST_COUNT]
+        return float(z[best].mean() + 0.5 * self.scene.dx - self.depth)
+
+    def _interpolate(self, px, pz, p: Particles, n: int, fields, over_fluid: bool):
+        """Shepard-interpolated `fields` at points (NaN where dry) and the fluid weight there."""
+        order = np.argsort(px, kind="stable")
+        volume = p.mass / self.scene.physics.rho0
+        values = np.vstack([np.asarray(f, np.float64) for f in fields])
+        wf, wa, sf, sa = point_sums(px[order], pz[order], p.x, p.z, volume, p.kind, values, n, self.scene.h,
+                                    self.kernel)
+        wf, wa, sf, sa = (self.decomposition.sum(a) for a in (wf, wa, sf, sa))
+        weight, sums = (wf, sf) if over_fluid else (wa, sa)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            result = np.where(wf >= WET_FRACTION, sums / weight, np.nan)
+        out = np.empty_like(result)
+        out[:, order] = result
+        fluid_weight = np.empty_like(wf)
+        fluid_weight[order] = wf
+        return out, fluid_weight
+
+    # -- what was measured ----------------------------------------------------------------------
+    def records(self) -> dict:
+        """Everything measured so far, as arrays (identical on every rank)."""
+        out = {"time": np.array(self.times),
+               "gauges": {name: np.array(v) for name, v in self.gauge_series.items()},
+               "probes": {name: np.array(v).reshape(-1, 2) for name, v in self.probe_series.items()},
+               "profiles": self.profile_records}
+        if self.crest_x.size:
+            series = np.array(self.crest_series).reshape(-1, 2)
+            out["crest"] = {"eta_max": series[:, 0], "x_of_max": series[:, 1], "x": self.crest_x,
+                            "envelope": self.envelope.copy()}
+        return out

@@ -1,0 +1,108 @@
+"""Piston wave maker for one solitary wave (METHOD section 4; Goring 1978, Lee, Skjelbreia & Raichlen 1982).
+
+The wave of amplitude A on depth d is, to first order,
+
+    eta(x, t) = A sech^2[k (x - c t)],   k = sqrt(3 A / (4 d^3)),   c = sqrt(g (d + A)).
+
+A piston whose velocity equals the depth-averaged velocity under that wave,
+dX/dt = c eta(X, t) / (d + eta(X, t)), follows
+
+    Y(t) = (S / 2) tanh[k (c (t - t0) - Y(t))],   S = 2 A / (k d),
+
+with Y the displacement from mid-stroke: the piston travels S in +x, in one
+monotone stroke. The equation is implicit in Y and is solved by Newton's
+method each step (F'(Y) = 1 + (S/2) k sech^2 >= 1, so it converges from any
+start); the velocity is the analytic derivative, c eta / (d + eta) with
+eta = A sech^2[k (c (t - t0) - Y)].
+
+t0 puts the start where the piston is practically at rest: the argument of
+the tanh is -START_ARGUMENT at t = 0 (the piston then moves at 0.2 % of its
+peak speed and is 0.05 % of the stroke from its rest position).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+START_ARGUMENT = 3.8  # tanh(3.8) = 0.9990: 0.05 % of the stroke left before t = 0, sech^2 = 0.002
+MAX_AMPLITUDE_RATIO = 0.6  # A/d beyond which first-order solitary theory (and the piston) does not hold
+
+
+def _sech2(x: float) -> float:
+    return 0.0 if abs(x) > 350.0 else 1.0 / math.cosh(x) ** 2
+
+
+@dataclass(frozen=True)
+class SolitaryPaddle:
+    """The piston trajectory of a solitary wave of amplitude `amplitude` on still depth `depth`."""
+
+    amplitude: float  # A [m]
+    depth: float  # d [m]
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        ratio = self.amplitude / self.depth
+        if not (0.0 < ratio <= MAX_AMPLITUDE_RATIO):
+            raise ValueError(f"amplitude/depth = {ratio:.3g} is outside (0, {MAX_AMPLITUDE_RATIO}] "
+                             f"where first-order solitary-wave theory holds")
+
+    @property
+    def wavenumber(self) -> float:
+        """k = sqrt(3 A / (4 d^3)) [1/m]."""
+        return math.sqrt(3.0 * self.amplitude / (4.0 * self.depth ** 3))
+
+    @property
+    def celerity(self) -> float:
+        """c = sqrt(g (d + A)) [m/s]."""
+        return math.sqrt(self.gravity * (self.depth + self.amplitude))
+
+    @property
+    def stroke(self) -> float:
+        """S = 2 A / (k d) [m]."""
+        return 2.0 * self.amplitude / (self.wavenumber * self.depth)
+
+    @property
+    def crest_time(self) -> float:
+        """t0: when the piston is at mid-stroke, moving fastest (the crest leaves the piston) [s]."""
+        k, c = self.wavenumber, self.celerity
+        return (START_ARGUMENT + k * 0.5 * self.stroke * math.tanh(START_ARGUMENT)) / (k * c)
+
+    @property
+    def duration(self) -> float:
+        """Time from the start to where the piston is as close to its end as it was to its start [s]."""
+        return 2.0 * self.crest_time
+
+    @property
+    def peak_velocity(self) -> float:
+        """The piston's largest speed, c A / (d + A), at mid-stroke [m/s]."""
+        return self.celerity * self.amplitude / (self.depth + self.amplitude)
+
+    def _argument(self, t: float, y: float) -> float:
+        return self.wavenumber * (self.celerity * (t - self.crest_time) - y)
+
+    def mid_stroke_offset(self, t: float, guess: float | None = None) -> float:
+        """Y(t), the displacement from mid-stroke, by Newton's method (to 1e-13 of the stroke)."""
+        half, k = 0.5 * self.stroke, self.wavenumber
+        y = half * math.tanh(self._argument(t, 0.0)) if guess is None else guess
+        for _ in range(60):
+            arg = self._argument(t, y)
+            residual = y - half * math.tanh(arg)
+            step = residual / (1.0 + half * k * _sech2(arg))
+            y -= step
+            if abs(step) <= 1e-13 * self.stroke:
+                return y
+        raise RuntimeError(f"wave maker: Newton iteration for the piston position did not converge at t = {t}")
+
+    def position(self, t: float) -> float:
+        """Piston displacement from its start position, X(t) = S/2 + Y(t) (0 at t = -inf, S at +inf) [m]."""
+        return 0.5 * self.stroke + self.mid_stroke_offset(t)
+
+    def surface_elevation(self, t: float) -> float:
+        """eta at the piston face: A sech^2[k (c (t - t0) - Y)] [m]."""
+        arg = self._argument(t, self.mid_stroke_offset(t))
+        return self.amplitude * _sech2(arg)
+
+    def velocity(self, t: float) -> float:
+        """dX/dt = c eta / (d + eta), the analytic derivative [m/s]."""
+        eta = self.surface_elevation(t)
+        return self.celerity * eta / (self.depth + eta)
