@@ -7,10 +7,11 @@ rank. Elevations are above the still-water level d of the scene.
 Wave gauge methods:
 - "column" (the default): eta = D(x) - d with D the kernel-integrated water column
   (`interpolation.column_depth`). It counts every fluid particle under the gauge, so it
-  does not jump when the surface flag of a particle flickers, and it is smooth over 2h.
+  does not jump when the surface flag of a particle flickers, and it is smooth over 4 dx.
 - "nearest_surface" (the paper's): the mean height of the three surface particles
   nearest to the gauge line, plus dx/2 (a particle's centre lies half a spacing below
-  the surface of its cell). It follows the particle noise of the surface.
+  the surface of its cell). It follows the particle noise of the surface, and reads NaN
+  before the first step (surface particles are flagged by the step's PPE).
 Both need a single-valued surface (no overturning); a splash over the gauge counts as water.
 
 Pressure probe: Shepard interpolation over fluid and solid particles (the solids carry
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interpolation import column_depth, point_sums
+from .interpolation import COLUMN_H_FACTOR, column_depth, point_sums
 from .kernels import kernel_id
 from .particles import FLUID, Particles
 from .scene import Scene
@@ -123,7 +124,7 @@ class InstrumentSet:
     # -- the measurements -----------------------------------------------------------------------
     def _column(self, xs: np.ndarray, p: Particles, n: int) -> np.ndarray:
         order = np.argsort(xs, kind="stable")
-        local = column_depth(xs[order], p.x, p.kind, n, self.scene.dx ** 2, self.scene.h)
+        local = column_depth(xs[order], p.x, p.kind, n, self.scene.dx ** 2, COLUMN_H_FACTOR * self.scene.dx)
         total = self.decomposition.sum(local)
         depth = np.empty_like(total)
         depth[order] = total
@@ -149,6 +150,8 @@ class InstrumentSet:
         order = np.argsort(px, kind="stable")
         volume = p.mass / self.scene.physics.rho0
         values = np.vstack([np.asarray(f, np.float64) for f in fields])
+        if not over_fluid:  # solids with no fluid in reach have P = 0 by default, not a pressure: leave them out
+            volume = np.where((p.kind == FLUID) | (p.p != 0.0), volume, 0.0)
         wf, wa, sf, sa = point_sums(px[order], pz[order], p.x, p.z, volume, p.kind, values, n, self.scene.h,
                                     self.kernel)
         wf, wa, sf, sa = (self.decomposition.sum(a) for a in (wf, wa, sf, sa))

@@ -5,12 +5,13 @@ all ranks add up to the value on one rank (the caller reduces them): a point on
 a slab boundary sees every particle once, halo copies never.
 
 - `column_depth`: the water depth above z = 0 at x, D(x) = sum_b dx^2 W1(x - x_b)
-  over the fluid particles, with W1 the 1-D cubic spline of the same h. Each
-  particle stands for its lattice cell of area dx^2 (an incompressible particle
-  keeps it), and sum_i dx W1(x - x_i) = 1 on a lattice column spacing, so a
-  still lattice of depth d reads d (to 1e-4 at h = 1.3 dx). The column
-  integral smooths over about 2h in x and does not depend on which particles
-  are flagged as surface particles.
+  over the fluid particles, with W1 the 1-D cubic spline of smoothing length
+  COLUMN_H_FACTOR dx. Each particle stands for its lattice cell of area dx^2 (an
+  incompressible particle keeps it). With h1 = 2 dx the cubic spline is a cubic
+  B-spline on the column spacing, so sum_i dx W1(x - x_i) = 1 exactly and a still
+  lattice of depth d reads d to round-off (with h1 = 1.3 dx, the scene's usual h,
+  the sum swings by +-0.3 %, 1.5 % of a 0.2 d wave). The column integral smooths
+  over 4 dx in x and does not depend on which particles are flagged as surface.
 - `point_sums`: Shepard sums sum_b V_b f_b W(r - r_b) and sum_b V_b W(r - r_b) at
   points, separately over the fluid and over all particles (V_b = m_b / rho0).
 """
@@ -23,6 +24,8 @@ from numba import njit
 
 from .kernels import kernel_value
 from .particles import FLUID
+
+COLUMN_H_FACTOR = 2.0  # smoothing length of the water-column integral, in dx
 
 
 @njit(cache=True, inline="always")

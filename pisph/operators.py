@@ -105,6 +105,30 @@ def pressure_gradient(offsets, indices, x, z, p, mass, rho, kind, h, kernel, n_o
     return gx, gz
 
 
+@njit(cache=True, inline="always")
+def _floored_inverse(m11, m12, m22, floor):
+    """L = f(M) for the symmetric 2x2 matrix M, f(l) = 1 / max(l, floor), without eigenvectors.
+
+    A 2x2 matrix function is f(M) = alpha I + beta M with beta = (f(l1) - f(l2)) / (l1 - l2) and
+    alpha = f(l1) - beta l1. Eigenvectors of a nearly diagonal M are round-off (the formula
+    (m12, l1 - m11) cancels): computing L from them gave single surface particles of still water
+    kicks of 1e-4 m/s that differed from rank count to rank count.
+    """
+    mean = 0.5 * (m11 + m22)
+    half_gap = math.sqrt(0.25 * (m11 - m22) ** 2 + m12 * m12)
+    l1 = mean + half_gap
+    l2 = mean - half_gap
+    if l2 >= floor:  # plain inverse
+        det = m11 * m22 - m12 * m12
+        return m22 / det, -m12 / det, m11 / det
+    if l1 <= floor:
+        return 1.0 / floor, 0.0, 1.0 / floor
+    # l1 > floor > l2: f(l1) = 1/l1, f(l2) = 1/floor; l1 - l2 = 2 half_gap > l1 - floor > 0
+    beta = -(l1 - floor) / (l1 * floor * 2.0 * half_gap)
+    alpha = 1.0 / l1 - beta * l1
+    return alpha + beta * m11, beta * m12, alpha + beta * m22
+
+
 @njit(cache=True)
 def pressure_gradient_corrected(offsets, indices, x, z, p, mass, rho, kind, h, kernel, n_out, min_eigenvalue):
     """(1/rho_a) L_a sum_b V_b (P_b - P_a) grad_a W_ab, for fluid particles a < n_out.
@@ -113,7 +137,7 @@ def pressure_gradient_corrected(offsets, indices, x, z, p, mass, rho, kind, h, k
     a linear pressure, also where the support is truncated (free surface, walls), which is
     what lets the surface particles carry the hydrostatic gradient. M is symmetric for a
     radial kernel; its eigenvalues are floored at `min_eigenvalue` so that a spray particle
-    with a handful of neighbours is not amplified without bound.
+    with a handful of neighbours is not amplified without bound (`_floored_inverse`).
     """
     gx = np.zeros(n_out)
     gz = np.zeros(n_out)
@@ -136,23 +160,9 @@ def pressure_gradient_corrected(offsets, indices, x, z, p, mass, rho, kind, h, k
             m11 -= f * rx * rx
             m12 -= f * rx * rz
             m22 -= f * rz * rz
-        # L = v1 v1^T / l1 + v2 v2^T / l2 from the eigenpairs of M, eigenvalues floored
-        mean = 0.5 * (m11 + m22)
-        radius = math.sqrt(0.25 * (m11 - m22) ** 2 + m12 * m12)
-        l1 = max(mean + radius, min_eigenvalue)
-        l2 = max(mean - radius, min_eigenvalue)
-        cx, cz = 1.0, 0.0
-        if radius > 1e-12:
-            cx, cz = m12, (mean + radius) - m11
-            if abs(cx) + abs(cz) < 1e-14:
-                cx, cz = (mean + radius) - m22, m12
-            norm = math.sqrt(cx * cx + cz * cz)
-            cx /= norm
-            cz /= norm
-        p1 = (cx * sx + cz * sz) / l1
-        p2 = (-cz * sx + cx * sz) / l2
-        gx[a] = (cx * p1 - cz * p2) / rho[a]
-        gz[a] = (cz * p1 + cx * p2) / rho[a]
+        l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
+        gx[a] = (l11 * sx + l12 * sz) / rho[a]
+        gz[a] = (l12 * sx + l22 * sz) / rho[a]
     return gx, gz
 
 
