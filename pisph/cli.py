@@ -1,4 +1,4 @@
-"""Command line: `python -m pisph list | case NAME [key=value ...] | run SCENE.toml [key=value ...]`.
+"""Command line: `python -m pisph list | case NAME [key=value ...] | run SCENE.toml [key=value ...] | plot DIR`.
 
 `--out DIR` picks the output folder (default out/<scene name>). Options that
 start with a single dash (`-ksp_monitor`, `-log_view`, `-ksp_rtol 1e-6`) go to
@@ -68,6 +68,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("scene", type=Path)
     run.add_argument("overrides", nargs="*")
     run.add_argument("--out")
+    plot = sub.add_parser("plot", help="plot the instruments of a finished run")
+    plot.add_argument("directory", type=Path)
     return parser
 
 
@@ -78,6 +80,16 @@ def _configure_logging(rank: int, size: int) -> None:
     root = logging.getLogger()
     root.addHandler(handler)
     root.setLevel(logging.INFO if rank == 0 else logging.WARNING)
+
+
+def _plot(directory: Path) -> None:
+    """Plots of the instruments beside the output; a missing matplotlib or a bad file is a warning."""
+    try:
+        from .plots import plot_run
+        for path in plot_run(directory):
+            log.info("wrote %s", path)
+    except Exception as exc:  # noqa: BLE001 - plots must not turn a finished run into a failure
+        log.warning("no plots for %s: %s", directory, exc)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
             if rank == 0:
                 for name in cases.list_cases():
                     print(name)
+            return 0
+        if args.command == "plot":
+            if rank == 0:
+                _plot(args.directory)
             return 0
         overrides = parse_overrides(args.overrides)
         if args.command == "case":
@@ -119,8 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     except (SceneError, SimulationError) as exc:
         if rank == 0:
             print(f"pisph: {scene.name} failed: {exc}", file=sys.stderr)
+            _plot(out)  # what was measured up to the failure
         return 1
     if rank == 0:
+        _plot(out)
         print(f"{scene.name}: t = {summary['time']:.4g} s in {summary['steps']} steps, "
               f"{summary['wall_seconds']:.1f} s wall, mean PPE iterations {summary['mean_ppe_iterations']:.1f}; "
               f"volume {summary['volume_final'] / summary['volume_initial'] - 1:+.2%}; output in {out}")

@@ -106,3 +106,27 @@ def test_periodic_poiseuille_reaches_the_parabolic_profile(tmp_path, ranks):
     assert summary["n_unique"] == summary["n_total"]  # periodic images are never output
     assert summary["max_error"] < 0.02
     assert summary["max_w"] < 0.02  # the flow stays parallel to the walls
+
+
+def test_gauges_on_a_slab_cut_read_the_same_on_two_ranks_as_on_one(tmp_path):
+    # A solitary wave (A/d = 0.2, dx = d/10, to t = 2.3 s, ksp_rtol = 1e-10) passes instruments placed on
+    # the cut between the two slabs, where the sums run over particles of both ranks. As in the
+    # particle-by-particle test above, the runs may differ by what the PPE tolerance lets through
+    # (1e-9 relative); measured: 3e-13 m in elevation (of 0.019 m), 1e-7 Pa of 600 Pa at the probe.
+    # The bounds (1e-9 m, 1e-4 Pa) are 1000 times that; a particle counted twice or missed at the cut
+    # changes the column by dx^2 W1 ~ 1e-3 m at once.
+    runs = {}
+    for ranks in (1, 2):
+        out = tmp_path / f"gauges_{ranks}.npz"
+        result = _mpirun(ranks, MPI_DIR / "flume_gauges.py", out)
+        assert result.returncode == 0, result.stderr
+        runs[ranks] = dict(np.load(out))
+    one, two = runs[1], runs[2]
+    assert two["cuts"][1] == pytest.approx(float(two["gauge_x"]))  # the gauges do sit on the cut
+    assert np.array_equal(one["time"], two["time"])
+    assert np.nanmax(one["gauge"]) > 0.015  # the wave did pass the gauge
+    for key in ("gauge", "nearest", "crest", "envelope"):
+        assert np.nanmax(np.abs(one[key] - two[key])) < 1e-9, key
+    assert np.abs(one["probe"] - two["probe"]).max() < 1e-4
+    assert np.nanmax(np.abs(one["profile_u"] - two["profile_u"])) < 1e-9
+    assert np.nanmax(np.abs(one["profile_w"] - two["profile_w"])) < 1e-9
