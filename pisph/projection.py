@@ -123,9 +123,9 @@ class Projection:
             source = self._closed_domain(surface, source, p, n)
         rho_star, surface = self._local(rho_star, total), self._local(surface, total)
         with self.timers.stage("operators"):
-            weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, x_star, z_star, p.u, p.w, p.kind,
-                                                     p.normal_x, p.normal_z, rho0, g, dt, self.h, self.kernel,
-                                                     self._impact_weights(p, surface))
+            wall_u, normal_x, normal_z, impact = self._piston_foot(p, self._impact_weights(p, surface))
+            weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, x_star, z_star, wall_u, p.w, p.kind,
+                                                     normal_x, normal_z, rho0, g, dt, self.h, self.kernel, impact)
         self._exchange(weight_sum, wall_constant)
 
         pressure = self._solve(p, nl, x_star, z_star, rho_ref, surface, source, weight_sum, wall_constant, p.p, n)
@@ -151,6 +151,34 @@ class Projection:
             self._correct_density(p, nl, n, dt, surface, rho_ref)
             nl = self.cover(nl, anchor, p.x, p.z)
         return nl
+
+    def _piston_foot(self, p: Particles, impact: np.ndarray):
+        """Velocity, normal and impact weight of the solid particles for the wall pressure, with the floor
+        under the piston taken as part of the piston (`wall_pressure.wall_weights`).
+
+        The piston slides over the floor, so the solid next to the fluid in its foot corner is the
+        piston face above the floor line and the floor particles behind that face below it. Those
+        floor particles carried the fixed floor's condition (normal +z, at rest, no impact term), so
+        the pressure they extrapolated knew nothing of the horizontal pressure gradient with which
+        the piston accelerates the fluid (rho0 (U - u_f)/dt per unit distance): the corner particle
+        saw the piston's pressure above-left and a lower one below-left, was pushed down and forward,
+        and the first columns curled at the foot (A/d = 0.45: from t = 0.45 s). Here every solid
+        particle that is not a piston particle but lies below the piston's lowest particle and
+        behind its face takes the piston's condition: its velocity, normal +x and impact weight 1,
+        so the pressure field of the piston is continued into the solid under its foot.
+        Arrays are new (the particles' own fields are not changed)."""
+        paddle = p.body == PADDLE
+        if not paddle.any():
+            return p.u, p.normal_x, p.normal_z, impact
+        half = 0.5 * self.scene.dx
+        face = float(p.x[paddle].max()) + half
+        foot = float(p.z[paddle].min()) - half
+        under = (p.kind != FLUID) & ~paddle & (p.x < face) & (p.z < foot)
+        if not under.any():
+            return p.u, p.normal_x, p.normal_z, impact
+        piston_u = float(p.u[paddle][0])
+        return (np.where(under, piston_u, p.u), np.where(under, 1.0, p.normal_x), np.where(under, 0.0, p.normal_z),
+                np.where(under, 1.0, impact))
 
     def _impact_weights(self, p: Particles, surface: np.ndarray) -> np.ndarray:
         """Weights of the impact term in the wall pressure, per wall and per fluid particle: a pair counts
