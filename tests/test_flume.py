@@ -91,3 +91,24 @@ def test_instrument_files_and_plots_are_written(tmp_path):
     written = plot_run(tmp_path)
     assert {p.name for p in written} == {"gauges.png", "crest.png", "probes.png"}
     assert all(p.stat().st_size > 1000 for p in written)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured reflection at x = 10 d: 31 % of the incident height (smooth "
+                   "zone, 2 m), 36 % (paper's formula, 2 m), 54 % (paper's, 1 m); a bare wall (3 m flume): 85 %. "
+                   "Velocity damping keeps the wave's mass: it piles up in the zone and runs back")
+def test_damping_zone_reflects_less_than_5_percent():
+    # A/d = 0.2, dx = d/10, flume 4 m with a 2 m zone; the gauge at x = 1 m sees the incident crest at
+    # t ~ 1.85 s and whatever comes back from the zone before the end (t = 7.5 s; the wave would be back
+    # from a bare wall at ~7.4 s).
+    scene = _flume(**{"t_end": 7.5, "tank.length": 4.0, "damping.length": 2.0,
+                      "fluid": [{"x_min": 0.0, "x_max": 4.0, "z_min": 0.0, "z_max": 0.1}],
+                      "instruments.crest": {"x_min": 0.2, "x_max": 3.9}})
+    sim = pisph.Simulation(scene)
+    sim.run()
+    records = sim.instruments.records()
+    time, eta = records["time"], records["gauges"]["x10d"]
+    incident = eta[time < 3.0].max()
+    reflected = eta[time > 3.0].max()
+    assert incident == pytest.approx(0.02, rel=0.1)
+    assert reflected < 0.05 * incident
