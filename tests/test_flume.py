@@ -94,7 +94,7 @@ def test_instrument_files_and_plots_are_written(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured reflection at x = 10 d: 31 % of the incident height (smooth "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured reflection at x = 10 d: 31 % of the incident height (smooth "
                    "zone, 2 m), 36 % (paper's formula, 2 m), 54 % (paper's, 1 m); a bare wall (3 m flume): 85 %. "
                    "Velocity damping keeps the wave's mass: it piles up in the zone and runs back")
 def test_damping_zone_reflects_less_than_5_percent():

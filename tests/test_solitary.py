@@ -60,7 +60,7 @@ def test_solitary_wave_height_and_speed(ratio, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured crest decay over 20 d: 9.5 % (A/d = 0.2) and 14 % (0.45) with the "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured crest decay over 20 d: 9.5 % (A/d = 0.2) and 14 % (0.45) with the "
                    "case defaults, 5.6 % at A/d = 0.2 without shifting; the issue asks for 5 %")
 @pytest.mark.parametrize("ratio", [0.2, 0.45])
 def test_solitary_wave_keeps_its_height_over_20_depths(ratio, tmp_path):
