@@ -43,16 +43,9 @@ def plot_run(directory: str | Path) -> list[Path]:
 
     gauges = _table(directory / "gauges.csv")
     if gauges:
-        fig, ax = plt.subplots(figsize=(9, 4))
-        for name, values in gauges.items():
-            if name != "time":
-                ax.plot(gauges["time"], values, label=name, lw=1)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("eta [m]")
-        ax.set_title("free-surface elevation at the gauges")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        written.append(_save(fig, directory / "gauges.png"))
+        series = {name: values for name, values in gauges.items() if name != "time"}
+        written.append(_time_series(plt, gauges["time"], series, "eta [m]", "free-surface elevation at the gauges",
+                                    directory / "gauges.png"))
 
     envelope = _table(directory / "crest_envelope.csv")
     if envelope:
@@ -74,17 +67,23 @@ def plot_run(directory: str | Path) -> list[Path]:
 
     probes = _table(directory / "probes.csv")
     if probes:
-        fig, ax = plt.subplots(figsize=(9, 4))
-        for name, values in probes.items():
-            if name.endswith("_p_dynamic"):
-                ax.plot(probes["time"], values, label=name[: -len("_p_dynamic")], lw=1)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("p - rho0 g (d - z) [Pa]")
-        ax.set_title("dynamic pressure at the probes")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        written.append(_save(fig, directory / "probes.png"))
+        suffix = "_p_dynamic"
+        series = {name[: -len(suffix)]: values for name, values in probes.items() if name.endswith(suffix)}
+        written.append(_time_series(plt, probes["time"], series, "p - rho0 g (d - z) [Pa]",
+                                    "dynamic pressure at the probes", directory / "probes.png"))
     return written
+
+
+def _time_series(plt, time: np.ndarray, series: dict[str, np.ndarray], ylabel: str, title: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for name, values in series.items():
+        ax.plot(time, values, label=name, lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
 
 
 def _save(fig, path: Path) -> Path:

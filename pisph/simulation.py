@@ -59,7 +59,8 @@ class Simulation:
         if scene.shifting.enabled:
             self._post_stages.append(self._shift)
         self.paddle = scene.paddle()  # the wave maker, or None
-        self._paddle_x = self.paddle.position(0.0) if self.paddle else 0.0  # displacement of the trajectory
+        self._paddle_start = self.paddle.position(0.0) if self.paddle else 0.0  # X(0) of the trajectory
+        self._paddle_x = self._paddle_start  # X(t) at the current time
         self.damping = (DampingZone(scene.damping, scene.tank.length, scene.still_water_depth, scene.physics.gravity)
                         if scene.damping else None)
         self.instruments = InstrumentSet(scene, self.decomposition)
@@ -245,7 +246,7 @@ class Simulation:
         x, z = p.x[fluid], p.z[fluid]
         x0, x1, z0, z1 = self._bounds
         if self.paddle is not None:  # the piston face is at its displacement from x = 0
-            x0 = self._paddle_x - self.paddle.position(0.0) - 0.5 * self.scene.dx
+            x0 = self._paddle_x - self._paddle_start - 0.5 * self.scene.dx
         out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
         speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
         message = None
