@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import SceneError
 from .kernels import SUPPORT_RADIUS, kernel_id, kernel_value
-from .particles import DUMMY, FLUID, PADDLE, WALL, Particles
+from .particles import ABSORBER, DUMMY, FLUID, PADDLE, WALL, Particles
 from .scene import Scene
 
 
@@ -92,17 +92,26 @@ def _tank_walls(scene: Scene):
         raise SceneError(f"tank.height: {tank.height} is not a whole number of dx ({dx}), as a lid needs")
     side = 0 if tank.periodic else layers
     top = layers if tank.lid else 0
-    i, j = np.meshgrid(np.arange(-side, nx + side), np.arange(-layers, nz + top))
+    # an absorbing end wall moves out into `room`: the floor runs on under it
+    extra = int(math.ceil(scene.absorber.room / dx)) if scene.absorber is not None else 0
+    i, j = np.meshgrid(np.arange(-side, nx + side + extra), np.arange(-layers, nz + top))
     i, j = i.ravel(), j.ravel()
     solid = (i < 0) | (i >= nx) | (j < 0) | (j >= nz if tank.lid else False)
+    solid &= (i < nx + side) | (j < 0)  # beyond the end wall: floor only
     i, j = i[solid], j[solid]
     normal_x = np.where(i < 0, 1.0, np.where(i >= nx, -1.0, 0.0))
     normal_z = np.where(j < 0, 1.0, np.where(j >= nz, -1.0, 0.0))
     # The first layer is the wall; deeper ones are dummies.
     first = np.where(i < 0, i == -1, np.where(i >= nx, i == nx, True)) & np.where(j < 0, j == -1, np.where(j >= nz, j == nz, True))
+    if scene.absorber is not None:  # the floor the end wall uncovers as it moves out is plain floor
+        under = (i >= nx) & (j < 0)
+        normal_x[under] = 0.0
+        first[under] = j[under] == -1
     kind = np.where(first, WALL, DUMMY).astype(np.int8)
     norm = np.hypot(normal_x, normal_z)
     body = np.zeros(i.size, np.int8)
     if scene.wave_maker is not None:
         body[(i < 0) & (j >= 0)] = PADDLE
+    if scene.absorber is not None:
+        body[(i >= nx) & (j >= 0)] = ABSORBER
     return (i + 0.5) * dx, (j + 0.5) * dx, kind, normal_x / norm, normal_z / norm, body

@@ -14,6 +14,7 @@ DUMMY = 2  # layers behind the wall that fill the kernel support
 KIND_NAMES = {FLUID: "fluid", WALL: "wall", DUMMY: "dummy"}
 FIXED = 0  # body of fluid particles and of walls that do not move
 PADDLE = 1  # body of the wave maker's wall and dummy particles
+ABSORBER = 2  # body of the absorbing end wall's particles
 
 # name -> (dtype, meaning)
 FIELDS: dict[str, tuple[type, str]] = {
@@ -29,7 +30,7 @@ FIELDS: dict[str, tuple[type, str]] = {
     "normal_x": (np.float64, "for WALL and DUMMY: unit wall normal into the fluid, x; else 0"),
     "normal_z": (np.float64, "for WALL and DUMMY: unit wall normal into the fluid, z; else 0"),
     "free_surface": (np.bool_, "free-surface flag of the last step"),
-    "body": (np.int8, "FIXED, or PADDLE for the wave maker's solid particles"),
+    "body": (np.int8, "FIXED, or PADDLE / ABSORBER for the solid particles of the wave maker / absorbing wall"),
 }
 
 

@@ -41,7 +41,7 @@ from . import operators
 from .free_surface import detect_free_surface
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, build_neighbour_list
-from .particles import FLUID, PADDLE, Particles
+from .particles import FIXED, FLUID, PADDLE, Particles
 from .ppe_assembly import assemble_ppe
 from .pressure_solve import PressureSolver
 from .profiling import StageTimers
@@ -200,7 +200,7 @@ class Projection:
         if sc.ppe_source == "divergence_free":
             return np.ones(len(p))
         weights = surface.astype(np.float64)
-        weights[p.body == PADDLE] = 1.0
+        weights[p.body != FIXED] = 1.0  # moving walls: the piston, an absorbing end wall
         return weights
 
     def _closed_domain(self, surface: np.ndarray, source: np.ndarray, p: Particles, n: int) -> np.ndarray:

@@ -198,6 +198,18 @@ class Damping:
 
 
 @dataclass(frozen=True)
+class Absorber:
+    """The right end wall as an absorbing piston (`absorber.py`): it moves with the depth-mean velocity
+    sqrt(g/d) eta of a long wave leaving the tank, so the wave and its mass go out through it.
+    `room`: how far the wall may move in +x beyond the tank length [m]."""
+
+    room: float
+
+    def __post_init__(self) -> None:
+        _positive(self.room, "absorber.room")
+
+
+@dataclass(frozen=True)
 class Gauge:
     """Free-surface elevation eta(t) above the still-water level at x (`instruments.py`)."""
 
@@ -298,6 +310,7 @@ class Scene:
     output: Output = field(default_factory=Output)
     wave_maker: WaveMaker | None = None
     damping: Damping | None = None
+    absorber: Absorber | None = None
     instruments: Instruments = field(default_factory=Instruments)
 
     def __post_init__(self) -> None:
@@ -344,8 +357,8 @@ class Scene:
 
     def _check_flume(self) -> None:
         tank = self.tank
-        if (self.wave_maker or self.damping) and tank.periodic:
-            raise SceneError("wave_maker/damping: a periodic tank has no ends for a piston or a damping zone")
+        if (self.wave_maker or self.damping or self.absorber) and tank.periodic:
+            raise SceneError("wave_maker/damping/absorber: a periodic tank has no ends for a piston or a damping zone")
         if self.damping and not self.damping.length < tank.length:
             raise SceneError(f"damping.length: {self.damping.length} must be shorter than the tank ({tank.length})")
         if self.wave_maker is None:

@@ -13,6 +13,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .absorber import AbsorbingWall
 from .damping import DampingZone
 from .decomposition import Decomposition
 from .diagnostics import fluid_diagnostics
@@ -21,7 +22,7 @@ from .geometry import build_particles
 from .instruments import InstrumentSet
 from .neighbours import NeighbourList
 from .output import OutputWriter
-from .particles import FLUID, PADDLE, Particles, spatial_order
+from .particles import ABSORBER, FLUID, PADDLE, Particles, spatial_order
 from .profiling import StageTimers
 from .projection import Projection
 from .scene import Scene
@@ -63,6 +64,7 @@ class Simulation:
         self._paddle_x = self._paddle_start  # X(t) at the current time
         self.damping = (DampingZone(scene.damping, scene.tank.length, scene.still_water_depth, scene.physics.gravity)
                         if scene.damping else None)
+        self.absorber = AbsorbingWall(scene, self.decomposition) if scene.absorber else None
         self.instruments = InstrumentSet(scene, self.decomposition)
         self.instruments.sample(0.0, self.particles, self.n_owned, force=True)
         self.output = OutputWriter(output_dir, self.decomposition) if output_dir is not None else None
@@ -161,6 +163,8 @@ class Simulation:
                 dt = max_dt / math.ceil(max_dt / dt - 1e-9)
         if self.paddle is not None:  # the piston's velocity over this step: the analytic one at its end
             owned.u[owned.body == PADDLE] = self.paddle.velocity(self.time + dt)
+        if self.absorber is not None:  # the end wall's, from the water in front of it now
+            owned.u[owned.body == ABSORBER] = self.absorber.measure(owned, len(owned))
         with self.timers.stage("halo_exchange"):
             # Halo: the neighbour-list radius twice over, for the wall particles' own fluid neighbours.
             self.particles = decomposition.build_halo(owned, 2.0 * self.projection.list_radius(max_speed, dt))
@@ -189,6 +193,8 @@ class Simulation:
             position = self.paddle.position(self.time + dt)
             p.x[:n][p.body[:n] == PADDLE] += position - self._paddle_x
             self._paddle_x = position
+        if self.absorber is not None:
+            self.absorber.move(p, n, dt)
         if self.damping is not None:
             self.damping.apply(p.x[:n], p.u[:n], p.w[:n], p.kind[:n] == FLUID, dt)
 
@@ -247,6 +253,8 @@ class Simulation:
         x0, x1, z0, z1 = self._bounds
         if self.paddle is not None:  # the piston face is at its displacement from x = 0
             x0 = self._paddle_x - self._paddle_start - 0.5 * self.scene.dx
+        if self.absorber is not None:  # and the end wall at its displacement from the tank length
+            x1 = self.absorber.start + self.absorber.position + 0.5 * self.scene.dx
         out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
         speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
         message = None

@@ -93,22 +93,51 @@ def test_instrument_files_and_plots_are_written(tmp_path):
     assert all(p.stat().st_size > 1000 for p in written)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured reflection at x = 10 d: 31 % of the incident height (smooth "
-                   "zone, 2 m), 36 % (paper's formula, 2 m), 54 % (paper's, 1 m); a bare wall (3 m flume): 85 %. "
-                   "Velocity damping keeps the wave's mass: it piles up in the zone and runs back")
-def test_damping_zone_reflects_less_than_5_percent():
-    # A/d = 0.2, dx = d/10, flume 4 m with a 2 m zone; the gauge at x = 1 m sees the incident crest at
-    # t ~ 1.85 s and whatever comes back from the zone before the end (t = 7.5 s; the wave would be back
-    # from a bare wall at ~7.4 s).
-    scene = _flume(**{"t_end": 7.5, "tank.length": 4.0, "damping.length": 2.0,
-                      "fluid": [{"x_min": 0.0, "x_max": 4.0, "z_min": 0.0, "z_max": 0.1}],
-                      "instruments.crest": {"x_min": 0.2, "x_max": 3.9}})
+def _reflection(end: dict, gauge: str = "x25d", x: float = 2.5) -> tuple[float, float]:
+    """(incident crest, largest elevation when the crest reflected at the far end passes again) at a gauge,
+    in a 4 m flume (A/d = 0.2, dx = d/10) whose far end is set by `end`."""
+    scene = _flume(**{"t_end": 7.0, "tank.length": 4.0, "fluid": [{"x_min": 0.0, "x_max": 4.0, "z_min": 0.0,
+                                                                   "z_max": 0.1}],
+                      "instruments.crest": {"x_min": 0.2, "x_max": 3.9}, **end})
     sim = pisph.Simulation(scene)
     sim.run()
     records = sim.instruments.records()
-    time, eta = records["time"], records["gauges"]["x10d"]
-    incident = eta[time < 3.0].max()
-    reflected = eta[time > 3.0].max()
-    assert incident == pytest.approx(0.02, rel=0.1)
+    time, eta = records["time"], records["gauges"][gauge]
+    first = time < 4.5
+    incident = eta[first].max()
+    crest_time = time[first][np.argmax(eta[first])]
+    back = crest_time + 2.0 * (4.0 - x) / math.sqrt(9.81 * 0.12)  # there and back at the crest speed
+    window = np.abs(time - back) < 0.5
+    return incident, eta[window].max()
+
+
+@pytest.mark.slow
+def test_absorbing_end_wall_reflects_less_than_5_percent():
+    # measured: 3.1 % at x = 25 d (and a small trough, -1.1 %, at 20 d); a bare wall: 87 %
+    incident, reflected = _reflection({"damping": None, "absorber": {"room": 0.5}})
+    assert incident == pytest.approx(0.017, rel=0.1)  # the crest at 25 d (d/10 loses some on the way)
     assert reflected < 0.05 * incident
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured at x = 25 d: 7.7 % (smooth zone, 2 m), "
+                   "8.8 % at 20 d; the zone keeps the wave's mass, which drains back later as a long low wave")
+def test_damping_zone_reflects_less_than_5_percent():
+    incident, reflected = _reflection({"damping.length": 2.0})
+    assert reflected < 0.05 * incident
+
+
+def test_absorber_geometry_and_refusals():
+    scene = _flume(**{"absorber": {"room": 0.3}, "damping": None})
+    from pisph.geometry import build_particles
+    from pisph.particles import ABSORBER, WALL
+    p = build_particles(scene)
+    wall = p.body == ABSORBER
+    assert wall.any() and np.all(p.x[wall] > 3.0) and np.all(p.z[wall] > 0.0)
+    assert np.all(p.normal_x[wall] == -1.0)
+    # the floor runs on under the room the wall may move into, as plain floor (normal up)
+    floor_beyond = (p.kind == WALL) & (p.x > 3.0) & (p.z < 0.0)
+    assert p.x[floor_beyond].max() > 3.0 + 0.3
+    assert np.all(p.normal_z[floor_beyond] == 1.0)
+    with pytest.raises(pisph.SceneError, match="absorber.room"):
+        _flume(**{"absorber": {"room": -1.0}})
