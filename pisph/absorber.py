@@ -4,7 +4,7 @@ A long wave of elevation eta on depth d carries the depth-mean velocity u = c et
 c = sqrt(g (d + eta)) (the same relation the piston wave maker follows, `wave_maker.py`). A wall
 that moves with that velocity is transparent to the wave: it neither reflects it nor holds back
 the mass it carries (a damping zone does both, `damping.py`). eta is read by the column gauge
-(`interpolation.column_depth`) a few particle spacings in front of the wall, summed over all
+(`instruments.water_depth`) a few particle spacings in front of the wall, summed over all
 ranks; the wall moves by u dt each step, forwards or back, within [L, L + room]; running out of
 room ends the run with a message naming `absorber.room`.
 """
@@ -15,7 +15,8 @@ import math
 import numpy as np
 
 from .errors import SimulationError
-from .interpolation import COLUMN_H_FACTOR, column_depth
+from .instruments import water_depth
+from .interpolation import COLUMN_H_FACTOR
 from .particles import ABSORBER
 
 
@@ -33,10 +34,8 @@ class AbsorbingWall:
 
     def measure(self, p, n: int) -> float:
         """The wall's velocity for the coming step from eta in front of it (collective)."""
-        dx = self.scene.dx
         x = np.array([self.start + self.position - self.reading_offset])
-        local = column_depth(x, p.x, p.kind, n, dx * dx, COLUMN_H_FACTOR * dx)
-        eta = float(self.decomposition.sum(local)[0]) - self.depth
+        eta = float(water_depth(x, p, n, self.scene.dx, self.decomposition)[0]) - self.depth
         self.elevation = eta
         depth = max(self.depth + eta, 1e-3 * self.depth)
         self.velocity = math.sqrt(self.gravity * depth) * eta / depth

@@ -36,6 +36,17 @@ WET_FRACTION = 0.2  # a full support sums to 1; at a flat free surface about 0.5
 NEAREST_COUNT = 3  # surface particles averaged by the paper's gauge
 
 
+def water_depth(xs: np.ndarray, p: Particles, n: int, dx: float, decomposition) -> np.ndarray:
+    """Water depth above z = 0 at the points xs (any order) from the owned particles p[:n] of every rank
+    (collective): the column integral of `interpolation.column_depth`."""
+    order = np.argsort(xs, kind="stable")
+    local = column_depth(xs[order], p.x, p.kind, n, dx * dx, COLUMN_H_FACTOR * dx)
+    total = decomposition.sum(local)
+    depth = np.empty_like(total)
+    depth[order] = total
+    return depth
+
+
 class InstrumentSet:
     """Samples the scene's instruments; `records()` gives what was measured so far (on every rank)."""
 
@@ -123,12 +134,7 @@ class InstrumentSet:
 
     # -- the measurements -----------------------------------------------------------------------
     def _column(self, xs: np.ndarray, p: Particles, n: int) -> np.ndarray:
-        order = np.argsort(xs, kind="stable")
-        local = column_depth(xs[order], p.x, p.kind, n, self.scene.dx ** 2, COLUMN_H_FACTOR * self.scene.dx)
-        total = self.decomposition.sum(local)
-        depth = np.empty_like(total)
-        depth[order] = total
-        return depth
+        return water_depth(xs, p, n, self.scene.dx, self.decomposition)
 
     def _nearest_surface(self, x: float, p: Particles, n: int) -> float:
         """Mean z of the NEAREST_COUNT surface particles nearest the line x (all ranks), + dx/2 - d."""
