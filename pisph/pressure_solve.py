@@ -34,7 +34,13 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_strong_threshold": "0.25",
     "pc_hypre_boomeramg_max_row_sum": "0.9",
     "pc_hypre_boomeramg_grid_sweeps_all": "1",
-    "pc_hypre_boomeramg_relax_type_all": "symmetric-SOR/Jacobi",
+    # One forward Gauss-Seidel sweep down, one backward sweep up, in natural order (no C/F
+    # split: with it, every half-sweep passes over all rows twice). Measured against symmetric
+    # GS in C/F order (bench/scaling.py, 2026-12-12): Krylov time per step at 1 M particles
+    # 1972 -> 871 ms, 5.6 -> 6.6 iterations at 160 K.
+    "pc_hypre_boomeramg_no_CF": "true",
+    "pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi",
+    "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi",
     "pc_hypre_boomeramg_relax_type_coarse": "Gaussian-elimination",
     "pc_hypre_boomeramg_relax_weight_all": "1.0",
     "pc_hypre_boomeramg_measure_type": "local",
