@@ -193,3 +193,30 @@ def velocity_divergence(offsets, indices, x, z, u, w, mass, rho, kind, h, kernel
             total += mass[b] / rho[b] * ((u[b] - u[a]) * rx + (w[b] - w[a]) * rz) * dw / r
         div[a] = total
     return div
+
+
+@njit(cache=True)
+def shepard_velocity(offsets, indices, x, z, u, w, kind, h, kernel, n_out):
+    """Kernel average of the fluid velocity, Shepard-normalised: sum_b W_ab u_b / sum_b W_ab over the
+    fluid particles b (self included), for fluid a < n_out; zero elsewhere."""
+    su = np.zeros(n_out)
+    sw = np.zeros(n_out)
+    w0 = kernel_value(0.0, h, kernel)
+    for a in range(n_out):
+        if kind[a] != FLUID:
+            continue
+        total = w0
+        tu = w0 * u[a]
+        tw = w0 * w[a]
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if kind[b] != FLUID:
+                continue
+            wv = kernel_value(math.sqrt((x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2), h, kernel)
+            total += wv
+            tu += wv * u[b]
+            tw += wv * w[b]
+        if total > 0.0:
+            su[a] = tu / total
+            sw[a] = tw / total
+    return su, sw

@@ -22,6 +22,9 @@ Departures from the paper, each measured (see the issue notes):
   (`wall_pressure.py`) instead of wall rows copied into dummies;
 - fluid-solid pairs in rho* are taken g dt^2 apart (`operators.predicted_density`),
   so the one-step fall towards the floor is not counted twice;
+- the PPE operators and the pressure gradient can be taken at the start-of-step positions
+  instead of r* (`solver.ppe_positions`, `_operator_positions`): at r* the scheme damps
+  waves at a rate proportional to dt (a solitary wave lost 12 % over 20 depths);
 - the pressure gradient is the renormalised difference form by default
   ("corrected"); the paper's symmetric Eq. (17) is `solver.pressure_gradient =
   "symmetric"`. With our walls, the symmetric form lets the top layer of still
@@ -122,18 +125,20 @@ class Projection:
                                                        rho_ref, p.kind, self.h, self.kernel, n) / dt
             source = self._closed_domain(surface, source, p, n)
         rho_star, surface = self._local(rho_star, total), self._local(surface, total)
+        xg, zg = self._operator_positions(p, nl, anchor, x_star, z_star, u_star, w_star, dt, n)
+        nl = self.cover(nl, anchor, xg, zg)
         with self.timers.stage("operators"):
             wall_u, normal_x, normal_z, impact = self._piston_foot(p, self._impact_weights(p, surface))
-            weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, x_star, z_star, wall_u, p.w, p.kind,
+            weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, xg, zg, wall_u, p.w, p.kind,
                                                      normal_x, normal_z, rho0, g, dt, self.h, self.kernel, impact)
         self._exchange(weight_sum, wall_constant)
 
-        pressure = self._solve(p, nl, x_star, z_star, rho_ref, surface, source, weight_sum, wall_constant, p.p, n)
+        pressure = self._solve(p, nl, xg, zg, rho_ref, surface, source, weight_sum, wall_constant, p.p, n)
 
         with self.timers.stage("operators"):
-            extrapolate_wall_pressure(nl.offsets, nl.indices, x_star, z_star, p.kind, pressure, weight_sum,
+            extrapolate_wall_pressure(nl.offsets, nl.indices, xg, zg, p.kind, pressure, weight_sum,
                                       wall_constant, self.h, self.kernel)
-            gx, gz = self._gradient(p, nl, x_star, z_star, pressure, rho_star, rho_ref, n)
+            gx, gz = self._gradient(p, nl, xg, zg, pressure, rho_star, rho_ref, n)
             u_new = np.where(fluid[:n], u_star[:n] - gx * dt, p.u[:n])
             w_new = np.where(fluid[:n], w_star[:n] - gz * dt, p.w[:n])
             if sc.solver.position_update == "trapezoid":  # Eq. (13)
@@ -151,6 +156,39 @@ class Projection:
             self._correct_density(p, nl, n, dt, surface, rho_ref)
             nl = self.cover(nl, anchor, p.x, p.z)
         return nl
+
+    def _operator_positions(self, p, nl, anchor, x_star, z_star, u_star, w_star, dt, n):
+        """Positions of the PPE matrix, the wall pressure and the pressure gradient (`solver.ppe_positions`).
+
+        The source always reads rho* at r* = r_n + u* dt. With the operators at r* too ("predicted",
+        the paper), the free surface the PPE sees has already moved by the step's own velocity: the
+        pressure under a wave answers the elevation eta_n + w_n dt, so u_{n+1} = u_n - g dt d_x eta_n
+        + g d dt^2 d_xx u_n in shallow water, a damping of rate omega^2 dt / 2 for a wave of frequency
+        omega (backward-Euler-like: |amplification| = sqrt(1 - (omega dt)^2) per step). Measured:
+        a solitary wave (A/d = 0.2, dx = d/10) lost 7.5 / 12 / 15 % of its height over 20 d at
+        courant 0.1 / 0.2 / 0.4, at any dx for the same dt. At r_n ("start") the step is symplectic
+        Euler with the projected update (no damping: 2.0 % over 20 d, and 1.6 % at d/20), but
+        nothing damps particle-scale noise either: in still water (5 m x 0.1 m, dx = 0.01) a
+        two-spacing wiggle of the top rows grew from the side walls (x30 in kinetic energy per
+        second) and the run failed at 4.7 s. "filtered" evaluates at r_n + beta (u* - <u*>) dt,
+        <u*> the Shepard kernel average of u*: the smooth (wave) part of the motion is taken at r_n,
+        the particle-scale rest beta times as implicitly as the paper does. Measured with beta = 2
+        (`solver.noise_damping`): 2.9 % decay over 20 d at d/10 and still water as quiet as with
+        "predicted" over 3 s; see the issue notes. Solid particles stay at r_n."""
+        choice = self.scene.solver.ppe_positions
+        if choice == "predicted":
+            return x_star, z_star
+        if choice == "start":
+            return anchor
+        fluid = p.kind == FLUID
+        with self.timers.stage("operators"):
+            mean_u, mean_w = operators.shepard_velocity(nl.offsets, nl.indices, anchor[0], anchor[1], u_star, w_star,
+                                                        p.kind, self.h, self.kernel, n)
+        total = len(p)
+        mean_u, mean_w = self._local(mean_u, total), self._local(mean_w, total)
+        beta_dt = self.scene.solver.noise_damping * dt
+        return (np.where(fluid, anchor[0] + beta_dt * (u_star - mean_u), anchor[0]),
+                np.where(fluid, anchor[1] + beta_dt * (w_star - mean_w), anchor[1]))
 
     def _piston_foot(self, p: Particles, impact: np.ndarray):
         """Velocity, normal and impact weight of the solid particles for the wall pressure, with the floor

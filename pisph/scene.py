@@ -28,6 +28,7 @@ COURANT_RANGE = (0.1, 0.5)
 PPE_SOURCES = ("density_invariant", "divergence_free")
 PRESSURE_GRADIENTS = ("corrected", "symmetric")
 POSITION_UPDATES = ("trapezoid", "projected")
+PPE_POSITIONS = ("predicted", "start", "filtered")
 WAVE_MAKERS = ("solitary",)
 DAMPING_PROFILES = ("smooth", "paper")
 GAUGE_METHODS = ("column", "nearest_surface")
@@ -100,6 +101,11 @@ class Solver:
     """Pressure Poisson equation and free-surface options (METHOD sections 2 and 4; `projection.py`)."""
 
     ppe_source: str = "density_invariant"  # the paper's Eq. (10); or "divergence_free"
+    # Positions at which the PPE operators, the wall pressure and the pressure gradient are evaluated
+    # (`Projection._operator_positions`): "predicted" r* (the paper), "start" r_n, or "filtered"
+    # r_n + noise_damping (u* - <u*>) dt, <u*> the kernel average of the predicted velocity.
+    ppe_positions: str = "predicted"
+    noise_damping: float = 2.0  # with ppe_positions = "filtered"
     density_correction: bool = True  # with divergence_free: second solve moving particles back to rho0
     pressure_gradient: str = "corrected"  # renormalised difference form; "symmetric" is the paper's Eq. (17)
     # Floor on the eigenvalues of the renormalisation matrix of the corrected gradient. 0.4 keeps the top
@@ -123,6 +129,9 @@ class Solver:
             raise SceneError(f"solver.ppe_source: must be one of {PPE_SOURCES}, got {self.ppe_source!r}")
         if self.position_update not in POSITION_UPDATES:
             raise SceneError(f"solver.position_update: must be one of {POSITION_UPDATES}, got {self.position_update!r}")
+        if self.ppe_positions not in PPE_POSITIONS:
+            raise SceneError(f"solver.ppe_positions: must be one of {PPE_POSITIONS}, got {self.ppe_positions!r}")
+        _in_range(self.noise_damping, 0.0, 8.0, "solver.noise_damping")
         if self.pressure_gradient not in PRESSURE_GRADIENTS:
             raise SceneError(f"solver.pressure_gradient: must be one of {PRESSURE_GRADIENTS}, "
                              f"got {self.pressure_gradient!r}")

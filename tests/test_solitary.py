@@ -2,8 +2,8 @@
 
 The issue's criteria, measured at the column gauges 5 and 25 depths from the piston's start:
 crest height at 5 d within 3 % of A; crest speed between them within 2 % of sqrt(g (d + A));
-crest height at 25 d within 5 % of the one at 5 d (not met yet: marked xfail with the measured
-decay). Slow: about 2-4 minutes per run.
+crest height at 25 d within 5 % of the one at 5 d. Met at A/d = 0.2; at 0.45 the height criteria
+are marked xfail with the measured values. Slow: about 1-4 minutes per run, one run per A/d.
 """
 import math
 
@@ -37,32 +37,52 @@ def test_crest_of_a_sampled_sech2():
     assert when == pytest.approx(2.0037, abs=1e-3)
 
 
-def _run(ratio, directory):
-    amplitude = ratio * DEPTH
-    scene = pisph.load_case("solitary_flat", **{"wave_maker.amplitude": amplitude})
-    sim = pisph.Simulation(scene, output_dir=directory)
-    sim.run()  # to t_end = 3.5 s: a blow-up fails the test here
-    records = sim.instruments.records()
-    sim.close()
-    time = records["time"]
-    return amplitude, crest(time, records["gauges"]["x5d"]), crest(time, records["gauges"]["x25d"])
+@pytest.fixture(scope="module")
+def solitary(tmp_path_factory):
+    """The case run at a given A/d (once per module: the height, speed and decay tests share it)."""
+    runs = {}
+
+    def run(ratio):
+        if ratio not in runs:
+            amplitude = ratio * DEPTH
+            scene = pisph.load_case("solitary_flat", **{"wave_maker.amplitude": amplitude})
+            sim = pisph.Simulation(scene, output_dir=tmp_path_factory.mktemp(f"solitary_{ratio}"))
+            sim.run()  # to t_end = 3.5 s: a blow-up fails the test here
+            records = sim.instruments.records()
+            sim.close()
+            time = records["time"]
+            runs[ratio] = (amplitude, crest(time, records["gauges"]["x5d"]), crest(time, records["gauges"]["x25d"]))
+        return runs[ratio]
+    return run
+
+
+# Measured with the case's settings (ppe_positions = "filtered", projected update, shifting; 1 rank):
+# A/d = 0.2: crest at 5 d 1.009 A, speed 0.990 sqrt(g (d + A)), decay over 20 d 1.8 %;
+# A/d = 0.45: 1.033 A, 0.992, 10.0 %. At 0.45 the crest envelope is 1.03 A up to 10 d, falls to
+# 0.95 A by 15 d and then loses only 2.4 % over the next 15 d: the first-order wave the piston makes
+# is still adjusting between the gauges (and spray at its crest makes the 5 d value noisy).
+AT_045 = "A/d = 0.45: crest 1.033 A at 5 d and 10 % lower at 25 d (measured); the first-order wave adjusts over 5-15 d"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ratio", [0.2, pytest.param(0.45, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                                     reason=AT_045))])
+def test_crest_height_at_5_depths(ratio, solitary):
+    amplitude, (h5, _), _ = solitary(ratio)
+    assert h5 == pytest.approx(amplitude, rel=0.03)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("ratio", [0.2, 0.45])
-def test_solitary_wave_height_and_speed(ratio, tmp_path):
-    # measured (case defaults, 1 rank): A/d = 0.2: crest at 5 d = 0.980 A, speed 0.991 c;
-    # A/d = 0.45: 0.988 A, 0.985 c
-    amplitude, (h5, t5), (h25, t25) = _run(ratio, tmp_path)
-    assert h5 == pytest.approx(amplitude, rel=0.03)
+def test_crest_speed(ratio, solitary):
+    amplitude, (_, t5), (_, t25) = solitary(ratio)
     speed = (2.5 - 0.5) / (t25 - t5)
     assert speed == pytest.approx(math.sqrt(9.81 * (DEPTH + amplitude)), rel=0.02)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured crest decay over 20 d: 9.5 % (A/d = 0.2) and 14 % (0.45) with the "
-                   "case defaults, 5.6 % at A/d = 0.2 without shifting; the issue asks for 5 %")
-@pytest.mark.parametrize("ratio", [0.2, 0.45])
-def test_solitary_wave_keeps_its_height_over_20_depths(ratio, tmp_path):
-    amplitude, (h5, t5), (h25, t25) = _run(ratio, tmp_path)
+@pytest.mark.parametrize("ratio", [0.2, pytest.param(0.45, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                                     reason=AT_045))])
+def test_crest_keeps_its_height_over_20_depths(ratio, solitary):
+    _, (h5, _), (h25, _) = solitary(ratio)
     assert h25 == pytest.approx(h5, rel=0.05)

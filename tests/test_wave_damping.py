@@ -1,0 +1,66 @@
+"""Where the pressure is evaluated in a step (`solver.ppe_positions`) decides how fast waves die.
+
+At the predicted positions r* (the paper) the pressure under a wave answers an elevation already
+moved by the step's own velocity, a damping of rate omega^2 dt / 2 (`Projection._operator_positions`);
+"filtered" takes the smooth motion at r_n and damps only particle-scale noise. Both run the
+`solitary_flat` wave at dx = d/10 (about 10 s each, 5 K particles): coarse, but the effect is a
+property of dt, not of dx (measured: the same decay at d/10 and d/20 for the same dt).
+"""
+import math
+
+import numpy as np
+import pytest
+
+import pisph
+from test_solitary import crest
+
+DEPTH = 0.1
+
+
+def _decay(positions: str) -> tuple[float, float]:
+    scene = pisph.load_case("solitary_flat", dx=0.01, **{"solver.ppe_positions": positions,
+                                                         "instruments.profiles": []})
+    sim = pisph.Simulation(scene)
+    sim.run()
+    records = sim.instruments.records()
+    sim.close()
+    (h5, _), (h25, _) = (crest(records["time"], records["gauges"][g]) for g in ("x5d", "x25d"))
+    return h5 / scene.wave_maker.amplitude, 1.0 - h25 / h5
+
+
+def test_filtered_positions_keep_the_wave_the_papers_damp_it():
+    # measured (1 rank, A/d = 0.2, courant 0.2): filtered: crest 1.003 A at 5 d, decay 2.9 % over
+    # 20 d; predicted: 0.964 A, decay 12.2 %. The issue's 5 % bound holds for "filtered" with room
+    # (the physical laminar decay, Keulegan, is 1.4 % here); "predicted" must lose at least twice
+    # as much, or the mechanism the option is built on is not there.
+    height, decay = _decay("filtered")
+    assert height == pytest.approx(1.0, abs=0.03)
+    assert decay < 0.05
+    _, decay_paper = _decay("predicted")
+    assert decay_paper > 2 * decay
+
+
+def _still_shallow(positions: str, t_end: float) -> float:
+    scene = pisph.load_case("still_water", dx=0.01, t_end=t_end,
+                            **{"tank.length": 1.0, "tank.height": 0.25, "solver.ppe_positions": positions,
+                               "fluid": [{"x_min": 0.0, "x_max": 1.0, "z_min": 0.0, "z_max": DEPTH}]})
+    sim = pisph.Simulation(scene)
+    sim.run()
+    speed = float(np.hypot(sim.particles.u[:sim.n_owned], sim.particles.w[:sim.n_owned]).max())
+    sim.close()
+    return speed
+
+
+def test_filtered_positions_keep_shallow_still_water_still():
+    # Without the noise damping ("start") a two-spacing wiggle of the top rows grows from the side
+    # walls: measured largest speed at t = 3 s 0.027 m/s ("start") against 0.0005 m/s ("filtered",
+    # noise_damping 2) and 0.0002 m/s ("predicted"). Bound: 0.2 % of sqrt(g d) = 0.002 m/s, four times
+    # the measured value and a tenth of what the undamped scheme reaches.
+    assert _still_shallow("filtered", 3.0) < 0.002 * math.sqrt(9.81 * DEPTH)
+
+
+def test_positions_option_is_checked():
+    with pytest.raises(pisph.SceneError, match="solver.ppe_positions"):
+        pisph.load_case("still_water", **{"solver.ppe_positions": "middle"})
+    with pytest.raises(pisph.SceneError, match="solver.noise_damping"):
+        pisph.load_case("still_water", **{"solver.noise_damping": -1.0})
