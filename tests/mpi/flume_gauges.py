@@ -12,10 +12,10 @@ from pisph.geometry import build_particles
 
 out = sys.argv[1]
 base = pisph.load_case("solitary_flat", **{
-    # Without shifting and with the paper's position update: shifting's switches (surface rule, shift cap)
-    # turn round-off into 1e-8 m differences near the piston within 150 steps (measured, far from the
-    # cut), which would hide what this run checks: the instruments' sums across the cut.
-    "shifting.enabled": False, "solver.position_update": "trapezoid",
+    # Without shifting: its switches (surface rule, shift cap) turn round-off into 1e-8 m differences
+    # near the piston within 150 steps (measured, far from the cut), which would hide what this run
+    # checks: the instruments' sums across the cut. The rest as in the case (filtered PPE positions).
+    "shifting.enabled": False,
     "dx": 0.01, "t_end": 2.3, "solver.ksp_rtol": 1e-10, "tank.length": 3.0, "damping.length": 1.0,
     "fluid": [{"x_min": 0.0, "x_max": 3.0, "z_min": 0.0, "z_max": 0.1}], "instruments.crest": {"x_min": 0.2, "x_max": 2.0}})
 x = np.sort(build_particles(base).x)
