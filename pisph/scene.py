@@ -132,6 +132,10 @@ class Solver:
         if self.ppe_positions not in PPE_POSITIONS:
             raise SceneError(f"solver.ppe_positions: must be one of {PPE_POSITIONS}, got {self.ppe_positions!r}")
         _in_range(self.noise_damping, 0.0, 8.0, "solver.noise_damping")
+        if self.ppe_positions != "predicted" and self.position_update != "projected":
+            # shallow-water analysis of the step: |amplification| = sqrt(1 + (omega dt)^2 / 2) per step
+            raise SceneError(f"solver.ppe_positions = {self.ppe_positions!r} needs solver.position_update = "
+                             f"'projected' (with the trapezoid update every wave grows)")
         if self.pressure_gradient not in PRESSURE_GRADIENTS:
             raise SceneError(f"solver.pressure_gradient: must be one of {PRESSURE_GRADIENTS}, "
                              f"got {self.pressure_gradient!r}")

@@ -43,6 +43,7 @@ def test_filtered_positions_keep_the_wave_the_papers_damp_it():
 def _still_shallow(positions: str, t_end: float) -> float:
     scene = pisph.load_case("still_water", dx=0.01, t_end=t_end,
                             **{"tank.length": 1.0, "tank.height": 0.25, "solver.ppe_positions": positions,
+                               "solver.position_update": "projected",
                                "fluid": [{"x_min": 0.0, "x_max": 1.0, "z_min": 0.0, "z_max": DEPTH}]})
     sim = pisph.Simulation(scene)
     sim.run()
@@ -52,11 +53,12 @@ def _still_shallow(positions: str, t_end: float) -> float:
 
 
 def test_filtered_positions_keep_shallow_still_water_still():
-    # Without the noise damping ("start") a two-spacing wiggle of the top rows grows from the side
-    # walls: measured largest speed at t = 3 s 0.027 m/s ("start") against 0.0005 m/s ("filtered",
-    # noise_damping 2) and 0.0002 m/s ("predicted"). Bound: 0.2 % of sqrt(g d) = 0.002 m/s, four times
-    # the measured value and a tenth of what the undamped scheme reaches.
-    assert _still_shallow("filtered", 3.0) < 0.002 * math.sqrt(9.81 * DEPTH)
+    # Nothing at the start of the step damps particle-scale noise; "filtered" takes that part as
+    # implicitly as the paper (twice, noise_damping = 2). Measured, 1 m x 0.1 m at dx = 0.01, largest
+    # speed at t = 3 s: 9.3e-5 m/s (filtered), 4.2e-4 ("start"), 2e-4 (the paper's positions and update);
+    # with the trapezoid update and "start" 0.027 m/s (now refused). Bound: 0.05 % of sqrt(g d),
+    # five times the measured value.
+    assert _still_shallow("filtered", 3.0) < 5e-4 * math.sqrt(9.81 * DEPTH)
 
 
 def test_positions_option_is_checked():
@@ -64,3 +66,6 @@ def test_positions_option_is_checked():
         pisph.load_case("still_water", **{"solver.ppe_positions": "middle"})
     with pytest.raises(pisph.SceneError, match="solver.noise_damping"):
         pisph.load_case("still_water", **{"solver.noise_damping": -1.0})
+    # the paper's trapezoid update with the pressure at the start of the step amplifies every wave
+    with pytest.raises(pisph.SceneError, match="position_update"):
+        pisph.load_case("still_water", **{"solver.ppe_positions": "filtered", "solver.position_update": "trapezoid"})
