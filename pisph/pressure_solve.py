@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from time import perf_counter
 
 import numpy as np
+from numba import njit
 from petsc4py import PETSc
 
 from .errors import SimulationError
@@ -48,6 +49,48 @@ HYPRE_DEFAULTS = {
 }
 
 
+@njit(cache=True)
+def split_rows(indptr, columns, values, lo, hi):
+    """CSR rows with global columns -> (diagonal block with columns - lo, off-diagonal block with global
+    columns), each row's columns in increasing order (insertion sort: a row holds ~20 entries)."""
+    n = indptr.shape[0] - 1
+    d_ptr = np.zeros(n + 1, indptr.dtype)
+    o_ptr = np.zeros(n + 1, indptr.dtype)
+    for i in range(n):
+        inside = 0
+        for k in range(indptr[i], indptr[i + 1]):
+            if lo <= columns[k] < hi:
+                inside += 1
+        d_ptr[i + 1] = d_ptr[i] + inside
+        o_ptr[i + 1] = o_ptr[i] + (indptr[i + 1] - indptr[i] - inside)
+    d_col = np.empty(d_ptr[n], columns.dtype)
+    o_col = np.empty(o_ptr[n], columns.dtype)
+    d_val = np.empty(d_ptr[n], values.dtype)
+    o_val = np.empty(o_ptr[n], values.dtype)
+    for i in range(n):
+        d, o = d_ptr[i], o_ptr[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            c = columns[k]
+            if lo <= c < hi:
+                d = _insert(d_col, d_val, d_ptr[i], d, c - lo, values[k])
+            else:
+                o = _insert(o_col, o_val, o_ptr[i], o, c, values[k])
+    return (d_ptr, d_col, d_val), (o_ptr, o_col, o_val)
+
+
+@njit(cache=True, inline="always")
+def _insert(cols, vals, start, end, c, v):
+    """Put (c, v) into the sorted run cols[start:end]; returns the new end."""
+    k = end
+    while k > start and cols[k - 1] > c:
+        cols[k] = cols[k - 1]
+        vals[k] = vals[k - 1]
+        k -= 1
+    cols[k] = c
+    vals[k] = v
+    return end + 1
+
+
 # Options this module put in the PETSc database (not the user's): a later solver may replace them.
 _OWN_OPTIONS: set[str] = set()
 
@@ -58,6 +101,7 @@ class SolveStats:
     residual_norm: float
     setup_seconds: float
     solve_seconds: float
+    matrix_seconds: float = 0.0  # building the PETSc matrix from the rows
 
 
 class PressureSolver:
@@ -78,6 +122,7 @@ class PressureSolver:
                 _OWN_OPTIONS.add(key)
         self.ksp = self._make_ksp()
         self.matrix = None
+        self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
         self.rtol = self.ksp.getTolerances()[0]
         # The AMG hierarchy of one step preconditions the next ones well (particles move little):
         # it is rebuilt every `reuse_setup` solves, when the number of unknowns changes, when the
@@ -88,18 +133,18 @@ class PressureSolver:
         self._last_iterations = 0
 
     def solve(self, indptr: np.ndarray, columns: np.ndarray, values: np.ndarray, rhs: np.ndarray,
-              guess: np.ndarray) -> tuple[np.ndarray, SolveStats]:
-        """Solve A p = rhs for the owned rows given in CSR form; `guess` is the previous pressure."""
+              guess: np.ndarray, first_row: int = 0) -> tuple[np.ndarray, SolveStats]:
+        """Solve A p = rhs for the owned rows given in CSR form with global columns (this rank's rows
+        start at `first_row`); `guess` is the previous pressure."""
         n_local = rhs.shape[0]
         resized = self.matrix is None or self.matrix.getLocalSize()[0] != n_local
         if self.matrix is not None:
             if resized:
                 self.ksp.reset()  # the number of unknowns changed: drop the old preconditioner
             self.matrix.destroy()
-        ia = indptr.astype(PETSc.IntType, copy=False)
-        ja = columns.astype(PETSc.IntType, copy=False)
-        self.matrix = PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)),
-                                                      csr=(ia, ja, values), comm=self.comm)
+        t0 = perf_counter()
+        self.matrix = self._matrix(indptr, columns, values, n_local, first_row)
+        matrix_seconds = perf_counter() - t0
         b = self.matrix.createVecLeft()
         b.array[:] = rhs
         x = self.matrix.createVecRight()
@@ -121,11 +166,30 @@ class PressureSolver:
             except PETSc.Error:
                 raise self._failure() from None
         result = x.array.copy()
-        stats = SolveStats(self.ksp.getIterationNumber(), self.ksp.getResidualNorm(), setup, solve)
+        stats = SolveStats(self.ksp.getIterationNumber(), self.ksp.getResidualNorm(), setup, solve, matrix_seconds)
         self._last_iterations = stats.iterations
         b.destroy()
         x.destroy()
         return result, stats
+
+    def _matrix(self, indptr, columns, values, n_local, first_row):
+        """The AIJ matrix of the rows. On several ranks the rows are split here into the diagonal block
+        (local columns) and the rest (global columns), which PETSc takes as they are
+        (MatCreateMPIAIJWithSplitArrays); from one CSR, PETSc inserted the rows one by one, 8 ms per
+        step at 40 K particles on 2 ranks (15 % of the step; cProfile, 2026-12-12). The split arrays
+        are kept alive with the matrix: PETSc does not copy them."""
+        if self.comm.getSize() == 1:
+            ia = indptr.astype(PETSc.IntType, copy=False)
+            ja = columns.astype(PETSc.IntType, copy=False)
+            self._arrays = (ia, ja, values)
+            return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), csr=self._arrays,
+                                                   comm=self.comm)
+        diagonal, off_diagonal = split_rows(indptr.astype(PETSc.IntType, copy=False),
+                                            columns.astype(PETSc.IntType, copy=False), values,
+                                            PETSc.IntType(first_row), PETSc.IntType(first_row + n_local))
+        self._arrays = (diagonal, off_diagonal)
+        return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)),
+                                               csr=(diagonal, off_diagonal), comm=self.comm)
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
