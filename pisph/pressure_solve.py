@@ -52,7 +52,8 @@ HYPRE_DEFAULTS = {
 @njit(cache=True)
 def split_rows(indptr, columns, values, lo, hi):
     """CSR rows with global columns -> (diagonal block with columns - lo, off-diagonal block with global
-    columns), each row's columns in increasing order (insertion sort: a row holds ~20 entries)."""
+    columns), each row's columns in increasing order. `assemble_ppe` already sorts its rows, so the
+    insertion below only appends; it keeps the contract for any input."""
     n = indptr.shape[0] - 1
     d_ptr = np.zeros(n + 1, indptr.dtype)
     o_ptr = np.zeros(n + 1, indptr.dtype)
@@ -91,6 +92,9 @@ def _insert(cols, vals, start, end, c, v):
     return end + 1
 
 
+SMOOTHER_OPTIONS = ("pc_hypre_boomeramg_no_CF", "pc_hypre_boomeramg_relax_type_all",
+                    "pc_hypre_boomeramg_relax_type_down", "pc_hypre_boomeramg_relax_type_up")
+
 # Options this module put in the PETSc database (not the user's): a later solver may replace them.
 _OWN_OPTIONS: set[str] = set()
 
@@ -116,7 +120,12 @@ class PressureSolver:
         # (plain right-preconditioned GMRES stopped on "recursion residual far from computed").
         defaults = {"ksp_type": "fgmres", "ksp_gmres_restart": "50", "ksp_rtol": repr(rtol), "ksp_atol": "1e-50",
                     "ksp_max_it": str(max_it), "pc_type": "hypre", **HYPRE_DEFAULTS}
+        # The smoother options act together: PETSc applies relax_type_all before down/up, so a user's
+        # relax_type_all (or any one of the group) leaves the whole group to the user.
+        user_smoother = any(opts.hasName(key) and key not in _OWN_OPTIONS for key in SMOOTHER_OPTIONS)
         for key, value in defaults.items():
+            if key in SMOOTHER_OPTIONS and user_smoother:
+                continue
             if key in _OWN_OPTIONS or not opts.hasName(key):  # never override the command line
                 opts.setValue(key, value)
                 _OWN_OPTIONS.add(key)
@@ -177,7 +186,8 @@ class PressureSolver:
         (local columns) and the rest (global columns), which PETSc takes as they are
         (MatCreateMPIAIJWithSplitArrays); from one CSR, PETSc inserted the rows one by one, 8 ms per
         step at 40 K particles on 2 ranks (15 % of the step; cProfile, 2026-12-12). The split arrays
-        are kept alive with the matrix: PETSc does not copy them."""
+        are kept with the matrix (PETSc uses them in place and renumbers the off-diagonal columns to
+        compact local ones: never reuse them)."""
         if self.comm.getSize() == 1:
             ia = indptr.astype(PETSc.IntType, copy=False)
             ja = columns.astype(PETSc.IntType, copy=False)

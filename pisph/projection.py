@@ -24,7 +24,8 @@ Departures from the paper, each measured (see the issue notes):
   so the one-step fall towards the floor is not counted twice;
 - the PPE operators and the pressure gradient can be taken at the start-of-step positions
   instead of r* (`solver.ppe_positions`, `_operator_positions`): at r* the scheme damps
-  waves at a rate proportional to dt (a solitary wave lost 12 % over 20 depths);
+  waves at a rate that grows with dt (a solitary wave, A/d = 0.2, lost 12 % of its height over
+  20 depths at dx = d/10 and 9.5 % at d/20, courant 0.2);
 - the pressure gradient is the renormalised difference form by default
   ("corrected"); the paper's symmetric Eq. (17) is `solver.pressure_gradient =
   "symmetric"`. With our walls, the symmetric form lets the top layer of still
@@ -166,15 +167,18 @@ class Projection:
         + g d dt^2 d_xx u_n in shallow water, a damping of rate omega^2 dt / 2 for a wave of frequency
         omega (backward-Euler-like: |amplification| = sqrt(1 - (omega dt)^2) per step). Measured:
         a solitary wave (A/d = 0.2, dx = d/10) lost 7.5 / 12 / 15 % of its height over 20 d at
-        courant 0.1 / 0.2 / 0.4, at any dx for the same dt. At r_n ("start") the step is symplectic
+        courant 0.1 / 0.2 / 0.4 (dt 3.6 / 7.3 / 14.6 ms; more than linear in dt at small dt, less
+        at large), and 9.5 % at d/20 with dt 5.1 ms. At r_n ("start") the step is symplectic
         Euler with the projected update (no damping: 2.0 % over 20 d, and 1.6 % at d/20), but
-        nothing damps particle-scale noise either: in still water (5 m x 0.1 m, dx = 0.01) a
-        two-spacing wiggle of the top rows grew from the side walls (x30 in kinetic energy per
-        second) and the run failed at 4.7 s. "filtered" evaluates at r_n + beta (u* - <u*>) dt,
-        <u*> the Shepard kernel average of u*: the smooth (wave) part of the motion is taken at r_n,
+        nothing damps particle-scale noise either (with the trapezoid update, which then amplifies
+        every wave and is refused, still water 5 m x 0.1 m at dx = 0.01 failed at 4.7 s; with the
+        projected update its largest speed at 3 s is 4.2e-4 m/s in a 1 m tank against 2e-4 with
+        the paper's scheme). "filtered" evaluates at r_n + beta (u* - <u*>) dt, <u*> the Shepard
+        (1968) kernel average of u*: the smooth (wave) part of the motion is taken at r_n,
         the particle-scale rest beta times as implicitly as the paper does. Measured with beta = 2
-        (`solver.noise_damping`): 2.9 % decay over 20 d at d/10 and still water as quiet as with
-        "predicted" over 3 s; see the issue notes. Solid particles stay at r_n."""
+        (`solver.noise_damping`): 2.9 % decay over 20 d at d/10, 1.8 % at d/20, and still water
+        quieter than with "predicted" over 3 s (9.3e-5 m/s); beta = 4 made A/d = 0.45 worse.
+        Solid particles stay at r_n."""
         choice = self.scene.solver.ppe_positions
         if choice == "predicted":
             return x_star, z_star
@@ -320,13 +324,18 @@ class Projection:
         return pressure
 
     def cover(self, nl: NeighbourList, anchor, x, z) -> NeighbourList:
-        """`nl` if it still holds every pair within the support at positions (x, z), else a new list."""
+        """`nl` if it still holds every pair within the support at positions (x, z), else a new list.
+
+        Every list of a step is built at the step's start positions `anchor` (its radius covers the
+        largest displacement from them), so one test, displacement from `anchor`, holds for all of
+        them; a list built at (x, z) would not cover later positions measured from `anchor`."""
         moved = float(np.sqrt(np.max((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2))) if x.size else 0.0
-        if 2.0 * self.decomposition.max(moved) <= nl.radius - self.support:
+        moved = self.decomposition.max(moved)
+        if 2.0 * moved <= nl.radius - self.support:
             return nl
         log.debug("particles moved %.3g, beyond the skin; rebuilding the neighbour list", moved)
         with self.timers.stage("neighbours"):
-            return build_neighbour_list(x, z, self.support + 2.2 * moved)
+            return build_neighbour_list(anchor[0], anchor[1], self.support + 2.2 * moved)
 
     def destroy(self) -> None:
         self.solver.destroy()

@@ -131,7 +131,7 @@ class Solver:
             raise SceneError(f"solver.position_update: must be one of {POSITION_UPDATES}, got {self.position_update!r}")
         if self.ppe_positions not in PPE_POSITIONS:
             raise SceneError(f"solver.ppe_positions: must be one of {PPE_POSITIONS}, got {self.ppe_positions!r}")
-        _in_range(self.noise_damping, 0.0, 8.0, "solver.noise_damping")
+        _in_range(self.noise_damping, 0.0, 8.0, "solver.noise_damping")  # measured up to 4; 8: untested headroom
         if self.ppe_positions != "predicted" and self.position_update != "projected":
             # shallow-water analysis of the step: |amplification| = sqrt(1 + (omega dt)^2 / 2) per step
             raise SceneError(f"solver.ppe_positions = {self.ppe_positions!r} needs solver.position_update = "

@@ -93,34 +93,54 @@ def test_instrument_files_and_plots_are_written(tmp_path):
     assert all(p.stat().st_size > 1000 for p in written)
 
 
-def _reflection(end: dict, gauge: str = "x25d", x: float = 2.5) -> tuple[float, float]:
-    """(incident crest, largest elevation when the crest reflected at the far end passes again) at a gauge,
-    in a 4 m flume (A/d = 0.2, dx = d/10) whose far end is set by `end`."""
+GAUGES_X = {"x20d": 2.0, "x25d": 2.5}
+
+
+def _reflection(end: dict) -> dict[str, tuple[float, float]]:
+    """Per gauge at 20 and 25 d: (incident crest, largest elevation within 0.5 s of when the crest
+    reflected at the far end passes again), in a 4 m flume (A/d = 0.2, dx = d/10) whose far end is
+    set by `end`."""
     scene = _flume(**{"t_end": 7.0, "tank.length": 4.0, "fluid": [{"x_min": 0.0, "x_max": 4.0, "z_min": 0.0,
                                                                    "z_max": 0.1}],
                       "instruments.crest": {"x_min": 0.2, "x_max": 3.9}, **end})
     sim = pisph.Simulation(scene)
     sim.run()
     records = sim.instruments.records()
-    time, eta = records["time"], records["gauges"][gauge]
-    first = time < 4.5
-    incident = eta[first].max()
-    crest_time = time[first][np.argmax(eta[first])]
-    back = crest_time + 2.0 * (4.0 - x) / math.sqrt(9.81 * 0.12)  # there and back at the crest speed
-    window = np.abs(time - back) < 0.5
-    return incident, eta[window].max()
+    sim.close()
+    time, out = records["time"], {}
+    for gauge, x in GAUGES_X.items():
+        eta = records["gauges"][gauge]
+        first = time < 4.5
+        crest_time = time[first][np.argmax(eta[first])]
+        back = crest_time + 2.0 * (4.0 - x) / math.sqrt(9.81 * 0.12)  # there and back at the crest speed
+        out[gauge] = (eta[first].max(), eta[np.abs(time - back) < 0.5].max())
+    return out
+
+
+@pytest.fixture(scope="module")
+def absorber_run():
+    return _reflection({"damping": None, "absorber": {"room": 0.5}})
+
+
+@pytest.mark.slow
+def test_absorbing_end_wall_takes_the_wave(absorber_run):
+    # measured (case settings, filtered PPE positions, dx = d/10): incident 0.974 A at 25 d and 0.981 A
+    # at 20 d; reflected -1.3 % at 20 d (a small trough). A bare wall reflects 94.5 % (25 d), the
+    # 2 m damping zone 8.0 % (7.6 % at 20 d).
+    for gauge in GAUGES_X:
+        incident, _ = absorber_run[gauge]
+        assert incident == pytest.approx(0.02, rel=0.05)  # the wave arrives with its height (issue: 5 % over 20 d)
+    incident, reflected = absorber_run["x20d"]
+    assert reflected < 0.05 * incident
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="measured at 25 d: 22.8 % (4.5 mm in the window), at 20 d -1.3 %: the window at 25 d catches "
-                   "the oscillation left behind the wave (rms 1.4 mm at 5-7 s at 25 d and at 5 d, 0.6 mm at 15 d), "
-                   "not a reflection; with the paper's PPE positions, which damp it (and the wave), 3.1 %")
-def test_absorbing_end_wall_reflects_less_than_5_percent():
-    # measured (case settings, filtered PPE positions, dx = d/10): incident 0.974 A at 25 d; a bare
-    # wall reflects 94.5 %, the 2 m damping zone 8.0 % (7.6 % at 20 d)
-    incident, reflected = _reflection({"damping": None, "absorber": {"room": 0.5}})
-    assert incident == pytest.approx(0.02, rel=0.05)  # the wave reaches 25 d with its height (issue: 5 % over 20 d)
+                   reason="measured at 25 d: 22.8 % (4.5 mm in the window): the window there catches the oscillation "
+                   "left behind the wave (rms 1.4 mm at 5-7 s at 25 d and at 5 d, 0.6 mm at 15 d), which the 20 d "
+                   "window does not; with the paper's PPE positions, which damp it (and the wave), 3.1 %")
+def test_absorbing_end_wall_window_at_25_depths(absorber_run):
+    incident, reflected = absorber_run["x25d"]
     assert reflected < 0.05 * incident
 
 
@@ -128,7 +148,7 @@ def test_absorbing_end_wall_reflects_less_than_5_percent():
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured at x = 25 d: 8.0 % (smooth zone, 2 m), "
                    "7.6 % at 20 d; the zone keeps the wave's mass, which drains back later as a long low wave")
 def test_damping_zone_reflects_less_than_5_percent():
-    incident, reflected = _reflection({"damping.length": 2.0})
+    incident, reflected = _reflection({"damping.length": 2.0})["x25d"]
     assert reflected < 0.05 * incident
 
 

@@ -112,7 +112,8 @@ def test_gauges_on_a_slab_cut_read_the_same_on_two_ranks_as_on_one(tmp_path):
     # A solitary wave (A/d = 0.2, dx = d/10, to t = 2.3 s, ksp_rtol = 1e-10) passes instruments placed on
     # the cut between the two slabs, where the sums run over particles of both ranks. As in the
     # particle-by-particle test above, the runs may differ by what the PPE tolerance lets through
-    # (1e-9 relative); measured: 3e-13 m in elevation (of 0.019 m), 1e-7 Pa of 600 Pa at the probe.
+    # (1e-9 relative); measured (filtered PPE positions, projected update, no shifting): 2e-13 m in
+    # elevation (of 0.020 m), 4e-8 Pa of 610 Pa at the probe.
     # The bounds (1e-9 m, 1e-4 Pa) are 1000 times that; a particle counted twice or missed at the cut
     # changes the column by dx^2 W1 ~ 1e-3 m at once.
     runs = {}

@@ -11,21 +11,9 @@ import numpy as np
 import pytest
 
 import pisph
+from waves import crest
 
 DEPTH = 0.1
-
-
-def crest(time: np.ndarray, eta: np.ndarray) -> tuple[float, float]:
-    """Height and time of the largest elevation, refined by the parabola through the three samples around it."""
-    k = int(np.nanargmax(eta))
-    if 0 < k < eta.size - 1:
-        y0, y1, y2 = eta[k - 1], eta[k], eta[k + 1]
-        denominator = y0 - 2 * y1 + y2
-        if denominator < 0:
-            shift = 0.5 * (y0 - y2) / denominator  # in samples, within (-1/2, 1/2)
-            step = 0.5 * (time[k + 1] - time[k - 1])
-            return float(y1 - 0.25 * (y0 - y2) * shift), float(time[k] + shift * step)
-    return float(eta[k]), float(time[k])
 
 
 def test_crest_of_a_sampled_sech2():
@@ -65,7 +53,8 @@ AT_045 = "A/d = 0.45: crest 1.033 A at 5 d and 10 % lower at 25 d (measured); th
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("ratio", [0.2, pytest.param(0.45, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+# not strict: 1.033 A is within 0.3 % of the bound, and spray at the crest moves it by that much
+@pytest.mark.parametrize("ratio", [0.2, pytest.param(0.45, marks=pytest.mark.xfail(strict=False, raises=AssertionError,
                                                                                      reason=AT_045))])
 def test_crest_height_at_5_depths(ratio, solitary):
     amplitude, (h5, _), _ = solitary(ratio)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import pisph
-from test_solitary import crest
+from waves import crest
 
 DEPTH = 0.1
 
@@ -53,12 +53,12 @@ def _still_shallow(positions: str, t_end: float) -> float:
 
 
 def test_filtered_positions_keep_shallow_still_water_still():
-    # Nothing at the start of the step damps particle-scale noise; "filtered" takes that part as
-    # implicitly as the paper (twice, noise_damping = 2). Measured, 1 m x 0.1 m at dx = 0.01, largest
-    # speed at t = 3 s: 9.3e-5 m/s (filtered), 4.2e-4 ("start"), 2e-4 (the paper's positions and update);
-    # with the trapezoid update and "start" 0.027 m/s (now refused). Bound: 0.05 % of sqrt(g d),
-    # five times the measured value.
-    assert _still_shallow("filtered", 3.0) < 5e-4 * math.sqrt(9.81 * DEPTH)
+    # Nothing at the start of the step damps particle-scale noise; "filtered" takes that part twice
+    # as implicitly as the paper (noise_damping = 2). Measured, 1 m x 0.1 m at dx = 0.01, largest
+    # speed at t = 3 s: 9.3e-5 m/s (filtered), 4.2e-4 ("start"), 2e-4 (the paper's positions and
+    # update); with the trapezoid update and "start" 0.027 m/s (now refused). Bound 1.6e-4 m/s
+    # (0.016 % of sqrt(g d)): 1.7 times the measured value, below what "start" and the paper reach.
+    assert _still_shallow("filtered", 3.0) < 1.6e-4
 
 
 def test_positions_option_is_checked():
