@@ -42,7 +42,7 @@ import logging
 import numpy as np
 
 from . import operators
-from .free_surface import detect_free_surface
+from .free_surface import detect_free_surface, unanchored_clusters
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, build_neighbour_list
 from .particles import FIXED, FLUID, PADDLE, Particles
@@ -128,6 +128,9 @@ class Projection:
         rho_star, surface = self._local(rho_star, total), self._local(surface, total)
         xg, zg = self._operator_positions(p, nl, anchor, x_star, z_star, u_star, w_star, dt, n)
         nl = self.cover(nl, anchor, xg, zg)
+        with self.timers.stage("operators"):
+            spray = unanchored_clusters(nl.offsets, nl.indices, xg, zg, p.kind, surface, self.support, n)
+        surface = self._local(surface[:n] | spray, total)
         with self.timers.stage("operators"):
             wall_u, normal_x, normal_z, impact = self._piston_foot(p, self._impact_weights(p, surface))
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, xg, zg, wall_u, p.w, p.kind,
