@@ -3,7 +3,9 @@
 A fluid particle whose summation density falls below `ratio * rho0` is a
 surface particle and gets P = 0 as a Dirichlet row of the PPE. Wall and
 dummy particles are never surface particles: their pressure follows the
-fluid through the wall condition (`wall_pressure.py`).
+fluid through the wall condition (`wall_pressure.py`). A droplet whose
+particles reach no surface particle (it sits against walls, which fill its
+density) is spray and gets P = 0 too (`unanchored_clusters`).
 """
 from __future__ import annotations
 
