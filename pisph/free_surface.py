@@ -45,14 +45,14 @@ def unanchored_clusters(offsets, indices, x, z, kind, surface, radius, n_owned):
             continue
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
-            if kind[b] != FLUID:
+            if kind[b] != FLUID or b < a:  # each owned pair once (b < a was linked from b)
                 continue
             if (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 >= radius * radius:
                 continue
             ra = _root(parent, a)
             rb = _root(parent, b)
             if ra != rb:
-                parent[ra] = rb
+                parent[max(ra, rb)] = min(ra, rb)  # the smaller index roots: trees stay shallow in lattice order
     anchored = np.zeros(n, np.bool_)
     for a in range(n):
         if kind[a] == FLUID and (surface[a] or a >= n_owned):
