@@ -195,6 +195,23 @@ def velocity_divergence(offsets, indices, x, z, u, w, mass, rho, kind, h, kernel
     return div
 
 
+@njit(cache=True, inline="always")
+def fluid_velocity_sums(offsets, indices, x, z, u, w, kind, h, kernel, a):
+    """(sum W_ab, sum W_ab u_b, sum W_ab w_b) over the fluid neighbours b of particle a (a excluded)."""
+    total = 0.0
+    su = 0.0
+    sw = 0.0
+    for k in range(offsets[a], offsets[a + 1]):
+        b = indices[k]
+        if kind[b] != FLUID:
+            continue
+        wv = kernel_value(math.sqrt((x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2), h, kernel)
+        total += wv
+        su += wv * u[b]
+        sw += wv * w[b]
+    return total, su, sw
+
+
 @njit(cache=True)
 def shepard_velocity(offsets, indices, x, z, u, w, kind, h, kernel, n_out):
     """Kernel average of the fluid velocity, Shepard-normalised: sum_b W_ab u_b / sum_b W_ab over the
@@ -205,18 +222,8 @@ def shepard_velocity(offsets, indices, x, z, u, w, kind, h, kernel, n_out):
     for a in range(n_out):
         if kind[a] != FLUID:
             continue
-        total = w0
-        tu = w0 * u[a]
-        tw = w0 * w[a]
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            if kind[b] != FLUID:
-                continue
-            wv = kernel_value(math.sqrt((x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2), h, kernel)
-            total += wv
-            tu += wv * u[b]
-            tw += wv * w[b]
-        if total > 0.0:
-            su[a] = tu / total
-            sw[a] = tw / total
+        total, tu, tw = fluid_velocity_sums(offsets, indices, x, z, u, w, kind, h, kernel, a)
+        total += w0
+        su[a] = (tu + w0 * u[a]) / total
+        sw[a] = (tw + w0 * w[a]) / total
     return su, sw

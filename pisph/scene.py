@@ -34,6 +34,11 @@ DAMPING_PROFILES = ("smooth", "paper")
 GAUGE_METHODS = ("column", "nearest_surface")
 
 
+def _one_of(value, choices, key: str) -> None:
+    if value not in choices:
+        raise SceneError(f"{key}: must be one of {choices}, got {value!r}")
+
+
 def _positive(value: float, key: str) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise SceneError(f"{key}: must be a positive number, got {value!r}")
@@ -125,20 +130,15 @@ class Solver:
     position_update: str = "trapezoid"
 
     def __post_init__(self) -> None:
-        if self.ppe_source not in PPE_SOURCES:
-            raise SceneError(f"solver.ppe_source: must be one of {PPE_SOURCES}, got {self.ppe_source!r}")
-        if self.position_update not in POSITION_UPDATES:
-            raise SceneError(f"solver.position_update: must be one of {POSITION_UPDATES}, got {self.position_update!r}")
-        if self.ppe_positions not in PPE_POSITIONS:
-            raise SceneError(f"solver.ppe_positions: must be one of {PPE_POSITIONS}, got {self.ppe_positions!r}")
+        _one_of(self.ppe_source, PPE_SOURCES, "solver.ppe_source")
+        _one_of(self.position_update, POSITION_UPDATES, "solver.position_update")
+        _one_of(self.ppe_positions, PPE_POSITIONS, "solver.ppe_positions")
         _in_range(self.noise_damping, 0.0, 8.0, "solver.noise_damping")  # measured up to 4; 8: untested headroom
         if self.ppe_positions != "predicted" and self.position_update != "projected":
             # shallow-water analysis of the step: |amplification| = sqrt(1 + (omega dt)^2 / 2) per step
             raise SceneError(f"solver.ppe_positions = {self.ppe_positions!r} needs solver.position_update = "
                              f"'projected' (with the trapezoid update every wave grows)")
-        if self.pressure_gradient not in PRESSURE_GRADIENTS:
-            raise SceneError(f"solver.pressure_gradient: must be one of {PRESSURE_GRADIENTS}, "
-                             f"got {self.pressure_gradient!r}")
+        _one_of(self.pressure_gradient, PRESSURE_GRADIENTS, "solver.pressure_gradient")
         _in_range(self.gradient_eigenvalue_floor, 0.1, 1.0, "solver.gradient_eigenvalue_floor")
         _in_range(self.free_surface_ratio, 0.5, 1.0, "solver.free_surface_ratio", open_low=True)
         _in_range(self.ksp_rtol, 0.0, 1.0e-2, "solver.ksp_rtol", open_low=True)
@@ -187,8 +187,7 @@ class WaveMaker:
 
     def __post_init__(self) -> None:
         _positive(self.amplitude, "wave_maker.amplitude")
-        if self.kind not in WAVE_MAKERS:
-            raise SceneError(f"wave_maker.kind: must be one of {WAVE_MAKERS}, got {self.kind!r}")
+        _one_of(self.kind, WAVE_MAKERS, "wave_maker.kind")
 
 
 @dataclass(frozen=True)
@@ -206,8 +205,7 @@ class Damping:
     def __post_init__(self) -> None:
         _positive(self.length, "damping.length")
         _positive(self.beta, "damping.beta")
-        if self.profile not in DAMPING_PROFILES:
-            raise SceneError(f"damping.profile: must be one of {DAMPING_PROFILES}, got {self.profile!r}")
+        _one_of(self.profile, DAMPING_PROFILES, "damping.profile")
 
 
 @dataclass(frozen=True)
@@ -232,8 +230,7 @@ class Gauge:
 
     def __post_init__(self) -> None:
         _name(self.name, "gauge")
-        if self.method not in GAUGE_METHODS:
-            raise SceneError(f"gauge {self.name}: method must be one of {GAUGE_METHODS}, got {self.method!r}")
+        _one_of(self.method, GAUGE_METHODS, f"gauge {self.name}: method")
 
 
 @dataclass(frozen=True)

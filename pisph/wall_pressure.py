@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from .kernels import kernel_value
+from .operators import fluid_velocity_sums
 from .particles import FLUID
 
 
@@ -94,17 +95,7 @@ def wall_velocity(offsets, indices, x, z, u, w, kind, h, kernel):
     for s in range(n):
         if kind[s] == FLUID:
             continue
-        total = 0.0
-        su = 0.0
-        sw = 0.0
-        for k in range(offsets[s], offsets[s + 1]):
-            f = indices[k]
-            if kind[f] != FLUID:
-                continue
-            wv = kernel_value(math.sqrt((x[s] - x[f]) ** 2 + (z[s] - z[f]) ** 2), h, kernel)
-            total += wv
-            su += wv * u[f]
-            sw += wv * w[f]
+        total, su, sw = fluid_velocity_sums(offsets, indices, x, z, u, w, kind, h, kernel, s)
         if total > 0.0:
             u_out[s] = 2.0 * u[s] - su / total
             w_out[s] = 2.0 * w[s] - sw / total
