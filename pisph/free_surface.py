@@ -19,7 +19,6 @@ def detect_free_surface(rho: np.ndarray, kind: np.ndarray, rho0: float, ratio: f
     return (kind == FLUID) & (rho < ratio * rho0)
 
 
-
 @njit(cache=True)
 def _root(parent, a):
     while parent[a] != a:

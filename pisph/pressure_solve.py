@@ -188,18 +188,14 @@ class PressureSolver:
         step at 40 K particles on 2 ranks (15 % of the step; cProfile, 2026-12-12). The split arrays
         are kept with the matrix (PETSc uses them in place and renumbers the off-diagonal columns to
         compact local ones: never reuse them)."""
+        ia = indptr.astype(PETSc.IntType, copy=False)
+        ja = columns.astype(PETSc.IntType, copy=False)
         if self.comm.getSize() == 1:
-            ia = indptr.astype(PETSc.IntType, copy=False)
-            ja = columns.astype(PETSc.IntType, copy=False)
             self._arrays = (ia, ja, values)
-            return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), csr=self._arrays,
-                                                   comm=self.comm)
-        diagonal, off_diagonal = split_rows(indptr.astype(PETSc.IntType, copy=False),
-                                            columns.astype(PETSc.IntType, copy=False), values,
-                                            PETSc.IntType(first_row), PETSc.IntType(first_row + n_local))
-        self._arrays = (diagonal, off_diagonal)
-        return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)),
-                                               csr=(diagonal, off_diagonal), comm=self.comm)
+        else:
+            self._arrays = split_rows(ia, ja, values, PETSc.IntType(first_row), PETSc.IntType(first_row + n_local))
+        return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), csr=self._arrays,
+                                               comm=self.comm)
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
