@@ -131,4 +131,4 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
             cols[s + 1] = c
             vals[s + 1] = v
         indptr[r + 1] = pos
-    return indptr, cols[:pos].copy(), vals[:pos].copy(), rhs
+    return indptr, cols[:pos], vals[:pos], rhs  # views of the work arrays: every row is sorted

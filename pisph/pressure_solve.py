@@ -79,6 +79,45 @@ def split_rows(indptr, columns, values, lo, hi):
     return (d_ptr, d_col, d_val), (o_ptr, o_col, o_val)
 
 
+@njit(cache=True)
+def split_sorted_rows(indptr, columns, values, lo, hi, index_sample):
+    """`split_rows` for rows already sorted by column (`assemble_ppe`), with the indices converted to
+    the dtype of `index_sample` (PETSc's): each row is three runs (below lo, inside [lo, hi), above),
+    found by bisection and copied as they are, one pass over the entries. On one rank (lo = 0, hi =
+    the row count) it is the conversion alone and the off-diagonal block is empty."""
+    n = indptr.shape[0] - 1
+    itype = index_sample.dtype
+    d_ptr = np.zeros(n + 1, itype)
+    o_ptr = np.zeros(n + 1, itype)
+    first = np.empty(n, np.int64)
+    last = np.empty(n, np.int64)
+    for i in range(n):
+        s, e = indptr[i], indptr[i + 1]
+        first[i] = s + np.searchsorted(columns[s:e], lo)
+        last[i] = s + np.searchsorted(columns[s:e], hi)
+        d_ptr[i + 1] = d_ptr[i] + (last[i] - first[i])
+        o_ptr[i + 1] = o_ptr[i] + (e - s) - (last[i] - first[i])
+    d_col = np.empty(d_ptr[n], itype)
+    o_col = np.empty(o_ptr[n], itype)
+    d_val = np.empty(d_ptr[n], values.dtype)
+    o_val = np.empty(o_ptr[n], values.dtype)
+    for i in range(n):
+        d, o = d_ptr[i], o_ptr[i]
+        for k in range(indptr[i], first[i]):
+            o_col[o] = columns[k]
+            o_val[o] = values[k]
+            o += 1
+        for k in range(first[i], last[i]):
+            d_col[d] = columns[k] - lo
+            d_val[d] = values[k]
+            d += 1
+        for k in range(last[i], indptr[i + 1]):
+            o_col[o] = columns[k]
+            o_val[o] = values[k]
+            o += 1
+    return (d_ptr, d_col, d_val), (o_ptr, o_col, o_val)
+
+
 @njit(cache=True, inline="always")
 def _insert(cols, vals, start, end, c, v):
     """Put (c, v) into the sorted run cols[start:end]; returns the new end."""
@@ -142,9 +181,10 @@ class PressureSolver:
         self._last_iterations = 0
 
     def solve(self, indptr: np.ndarray, columns: np.ndarray, values: np.ndarray, rhs: np.ndarray,
-              guess: np.ndarray, first_row: int = 0) -> tuple[np.ndarray, SolveStats]:
+              guess: np.ndarray, first_row: int = 0, rows_sorted: bool = False) -> tuple[np.ndarray, SolveStats]:
         """Solve A p = rhs for the owned rows given in CSR form with global columns (this rank's rows
-        start at `first_row`); `guess` is the previous pressure."""
+        start at `first_row`); `guess` is the previous pressure. `rows_sorted`: every row's columns
+        are increasing (the faster split, `split_sorted_rows`)."""
         n_local = rhs.shape[0]
         resized = self.matrix is None or self.matrix.getLocalSize()[0] != n_local
         if self.matrix is not None:
@@ -152,7 +192,7 @@ class PressureSolver:
                 self.ksp.reset()  # the number of unknowns changed: drop the old preconditioner
             self.matrix.destroy()
         t0 = perf_counter()
-        self.matrix = self._matrix(indptr, columns, values, n_local, first_row)
+        self.matrix = self._matrix(indptr, columns, values, n_local, first_row, rows_sorted)
         matrix_seconds = perf_counter() - t0
         b = self.matrix.createVecLeft()
         b.array[:] = rhs
@@ -181,13 +221,20 @@ class PressureSolver:
         x.destroy()
         return result, stats
 
-    def _matrix(self, indptr, columns, values, n_local, first_row):
+    def _matrix(self, indptr, columns, values, n_local, first_row, rows_sorted):
         """The AIJ matrix of the rows. On several ranks the rows are split here into the diagonal block
         (local columns) and the rest (global columns), which PETSc takes as they are
         (MatCreateMPIAIJWithSplitArrays); from one CSR, PETSc inserted the rows one by one, 8 ms per
         step at 40 K particles on 2 ranks (15 % of the step; cProfile, 2026-12-12). The split arrays
         are kept with the matrix (PETSc uses them in place and renumbers the off-diagonal columns to
-        compact local ones: never reuse them)."""
+        compact local ones: never reuse them). Sorted rows are split in one pass that also converts the
+        indices."""
+        if rows_sorted and self.comm.getSize() > 1:
+            diagonal, off = split_sorted_rows(indptr, columns, values, first_row, first_row + n_local,
+                                              np.zeros(0, PETSc.IntType))
+            self._arrays = (diagonal, off)
+            return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), csr=self._arrays,
+                                                   comm=self.comm)
         ia = indptr.astype(PETSc.IntType, copy=False)
         ja = columns.astype(PETSc.IntType, copy=False)
         if self.comm.getSize() == 1:

@@ -333,7 +333,7 @@ class Projection:
                                                    row_of, weight_sum, wall_constant, source, unknown, self.h,
                                                    self.kernel)
         initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
-        solution, stats = self.solver.solve(indptr, cols, vals, rhs, initial, offset)
+        solution, stats = self.solver.solve(indptr, cols, vals, rhs, initial, offset, rows_sorted=True)
         self.timers.add("ppe_assembly", stats.matrix_seconds)
         self.timers.add("amg_setup", stats.setup_seconds)
         self.timers.add("krylov_solve", stats.solve_seconds)
