@@ -121,7 +121,7 @@ def test_viscous_term_of_a_quadratic_profile():
 def test_summation_density_of_the_lattice_is_rho0():
     from pisph.geometry import lattice_mass
     from pisph.scene import FluidBlock, Scene, Tank
-    scene = Scene(name="s", dx=DX, t_end=1.0, tank=Tank(0.3, 0.3), fluid=(FluidBlock(0.0, 0.3, 0.0, 0.3),))
+    scene = Scene(name="s", dx=DX, t_end=1.0, h_factor=1.3, tank=Tank(0.3, 0.3), fluid=(FluidBlock(0.0, 0.3, 0.0, 0.3),))
     x, z, h, nl, _, kind, interior = _setup(CUBIC_SPLINE)
     mass = np.full(x.size, lattice_mass(scene))
     rho = operators.predicted_density(nl.offsets, nl.indices, x, z, mass, kind, h, CUBIC_SPLINE, x.size, 0.0)

@@ -94,36 +94,36 @@ def _still_water_1m(kick: float = 0.0, **overrides) -> float:
                          **overrides}, kick)
 
 
-# Measured (1 rank, 2026-12-12), largest speed at 5 s: cubic spline h = 1.3 dx, side walls 0.017 m/s
-# (kinetic energy x10-100 per second from 2 s on; 0.19 m/s at 7 s); with a lid (no free surface)
-# < 1e-6; Wendland C2 h = 1.3 dx < 1e-4; cubic spline h = 1.2 dx < 1e-4; h = 1.5 dx 0.077;
-# Wendland h = 1.6 dx 0.10. The same tank periodic stays still only because nothing seeds it: kicked,
-# it grows the same mode (below). The walls seed it, the free surface carries it, a wider kernel grows
-# it; wall_impact = 0 slows it (1.1e-3 at 5 s), 1 speeds it (0.05); solver.density_relaxation = 0.5
-# stops it at this courant number (< 1e-4 at 7 s). The bound: 0.1 % of sqrt(g d), an order above
-# what the unseeded still cases reach.
+# Measured (1 rank, 2026-12-12), largest speed at 5 s: the cases' cubic spline at h = 1.25 dx with side
+# walls 8.6e-6 m/s (5.6e-6 at 7 s); at h = 1.3 dx 0.023 m/s (0.19 at 7 s): the second-layer mode of
+# tests/test_stability.py, seeded by the walls (kicked, a periodic tank grows it too: below). With a lid
+# (no free surface) < 1e-6; Wendland C2 h = 1.3 dx < 1e-4; h = 1.5 dx 0.077. The bound: 0.1 % of
+# sqrt(g d), an order above what the still cases reach.
 STILL = 1e-3
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured 0.017 m/s at 5 s: a free-surface mode seeded "
-                   "at the side walls grows with the cubic spline at h = 1.3 dx (see the numbers above)")
 def test_walled_shallow_still_water_stays_still_with_the_flume_solver():
     assert _still_water_1m() < STILL
 
 
-@pytest.mark.parametrize("overrides", [{"tank.lid": True, "tank.height": DEPTH}, {"kernel": "wendland_c2"}],
-                         ids=["lid", "wendland"])
+def test_walled_still_water_grows_the_surface_mode_at_the_wider_kernel():
+    # The paper-like h = 1.3 dx: 0.023 m/s at 5 s (above); the bound, 10 STILL, is 2.3 times below it.
+    assert _still_water_1m(h_factor=1.3) > 10 * STILL
+
+
+@pytest.mark.parametrize("overrides", [{"tank.lid": True, "tank.height": DEPTH, "h_factor": 1.3},
+                                       {"kernel": "wendland_c2", "h_factor": 1.3}], ids=["lid", "wendland"])
 def test_walled_still_water_stays_still_without_surface_or_with_the_narrower_kernel(overrides):
-    # no free surface (a closed channel: measured 1e-16 J/m at 5 s), or Wendland (< 1e-4 m/s)
+    # at h = 1.3 dx: no free surface (a closed channel: measured 1e-16 J/m at 5 s), or Wendland (< 1e-4 m/s)
     assert _still_water_1m(**overrides) < STILL
 
 
 def test_under_relaxed_density_source_keeps_a_kicked_surface_still():
-    # Periodic (no walls to seed it), kicked with rms 5e-5 m/s (largest initial speed 1.9e-4 m/s).
-    # The density error under a free surface never vanishes; the paper's source (relaxation 1) asks
-    # every step to remove it, and the loop overshoots: the surface mode grows (measured 0.054 m/s at
-    # 5 s); with 0.5 the kick stays at its size (4.4e-4; Wendland, with relaxation 1, 2.5e-4). Bounds:
-    # STILL, 2.3 times the relaxed run, and 10 STILL, 5 times below the unrelaxed one.
-    periodic = {"tank.periodic": True}
+    # At h = 1.3 dx, periodic (no walls to seed it), kicked with rms 5e-5 m/s (largest initial speed
+    # 1.9e-4 m/s): with the paper's source (relaxation 1) the second-layer mode grows (measured 0.042 m/s
+    # at 5 s); with 0.5 the kick stays at its size (4.5e-4). Bounds: STILL, 2.2 times the relaxed run,
+    # and 10 STILL, 4 times below the unrelaxed one. (The relaxation halves the mode's growth per step,
+    # tests/test_stability.py; at courant 0.1 it is not enough.)
+    periodic = {"tank.periodic": True, "h_factor": 1.3}
     assert _still_water_1m(5e-5, **periodic, **{"solver.density_relaxation": 0.5}) < STILL
     assert _still_water_1m(5e-5, **periodic) > 10 * STILL

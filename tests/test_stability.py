@@ -1,0 +1,56 @@
+"""Linear stability of the still-water step (`pisph.stability`): the modes that grow, read off the
+Jacobian of one step about a settled periodic tank 10 x 20 particles (dx = d/20, the flume's solver
+block), in a few seconds instead of seconds of simulated time."""
+import numpy as np
+import pytest
+
+import pisph
+from pisph.stability import growing_modes
+
+DX = 0.005
+
+
+def _modes(**overrides):
+    flume = pisph.load_case("solitary_flat").to_dict()
+    scene = pisph.load_case("still_water", **{
+        "dx": DX, "tank.length": 10 * DX, "tank.height": 0.25, "tank.periodic": True, "t_end": 1.0,
+        "fluid": [{"x_min": 0.0, "x_max": 10 * DX, "z_min": 0.0, "z_max": 20 * DX}],
+        "solver": flume["solver"], "shifting": flume["shifting"],
+        "solver.ksp_rtol": 1e-12, "solver.amg_reuse": 1, **overrides})
+    sim = pisph.Simulation(scene)
+    try:
+        return growing_modes(sim, count=6)
+    finally:
+        sim.close()
+
+
+def _surface_growth(modes) -> float:
+    """Largest |eigenvalue| - 1 among the modes with most of their energy in the top two layers."""
+    return max([m.modulus - 1.0 for m in modes if m.layer_energy[:2].sum() > 0.3] + [0.0])
+
+
+def test_second_layer_mode_grows_with_the_wider_cubic_spline():
+    # h = 1.3 dx: a real eigenvalue 1.0128 (growth x12 per second at dt = 5.1 ms): the heights of the
+    # second layer's particles alternating from particle to particle (2 dx), a creep (the velocities,
+    # in units of dx / dt, carry < 0.1 % of the mode), 56 % of the mode in that layer (measured 2026-12-12). It is what grew in the 1 m tanks of test_wave_damping. Bound: 1.005,
+    # 2.6 times below the measured growth and above the neutral modes of the interior (< 1.0031).
+    modes = _modes(h_factor=1.3)
+    top = max(modes, key=lambda m: m.modulus)
+    assert not top.oscillating and top.modulus > 1.005
+    assert top.layer_energy[1] > 0.4 and top.variable_energy["z"] > 0.9
+
+
+@pytest.mark.parametrize("courant", [0.1, 0.2])
+def test_no_surface_mode_grows_at_the_flume_kernel_width(courant):
+    # The cases' h = 1.25 dx: no mode of the top two layers above 1.001 per step, at the flume's courant
+    # number and at half of it (smaller steps made the mode grow faster at h = 1.3). Measured: none at
+    # all; the largest modes live in the interior (1.0020 at courant 0.2, 1.0058 at 0.1). The surface
+    # mode's growth per step at h = 1.27 dx: 0 at courant 0.2, 0.0068 at 0.1; h = 1.29: 0.0096, 0.0136.
+    assert _surface_growth(_modes(courant=courant)) < 1e-3
+
+
+def test_jacobian_needs_a_converged_solver():
+    sim = pisph.Simulation(pisph.load_case("still_water", t_end=0.1))
+    with pytest.raises(ValueError, match="ksp_rtol"):
+        growing_modes(sim, settle_steps=0)
+    sim.close()
