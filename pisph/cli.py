@@ -1,4 +1,5 @@
-"""Command line: `python -m pisph list | case NAME [key=value ...] | run SCENE.toml [key=value ...] | plot DIR`.
+"""Command line: `python -m pisph list | case NAME [key=value ...] | run SCENE.toml [key=value ...] | plot DIR
+| stability NAME [key=value ...]`.
 
 `--out DIR` picks the output folder (default out/<scene name>). Options that
 start with a single dash (`-ksp_monitor`, `-log_view`, `-ksp_rtol 1e-6`) go to
@@ -70,6 +71,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out")
     plot = sub.add_parser("plot", help="plot the instruments of a finished run")
     plot.add_argument("directory", type=Path)
+    stability = sub.add_parser("stability", help="does still water stay still under a case's numerics? (one rank)")
+    stability.add_argument("name")
+    stability.add_argument("overrides", nargs="*")
     return parser
 
 
@@ -115,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
                 _plot(args.directory)
             return 0
         overrides = parse_overrides(args.overrides)
-        if args.command == "case":
+        if args.command in ("case", "stability"):
             scene = cases.load_case(args.name, **overrides)
         else:
             scene = Scene.from_toml(args.scene)
@@ -125,6 +129,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"pisph: scene error: {exc}", file=sys.stderr)
         return 2
 
+    if args.command == "stability":
+        return _stability(scene, rank, size)
     from .simulation import Simulation
     out = Path(args.out) if args.out else Path(scene.output.directory or f"out/{scene.name}")
     try:
@@ -143,4 +149,33 @@ def main(argv: list[str] | None = None) -> int:
               f"{summary['wall_seconds']:.1f} s wall, mean PPE iterations {summary['mean_ppe_iterations']:.1f}; "
               f"volume {summary['volume_final'] / summary['volume_initial'] - 1:+.2%}; output in {out}")
     sim.close()
+    return 0
+
+
+def _stability(scene, rank: int, size: int) -> int:
+    """Print the largest modes of one step about still water under the scene's numerics."""
+    if size > 1:
+        if rank == 0:
+            print("pisph: stability runs on one rank (a dense Jacobian of a small tank)", file=sys.stderr)
+        return 2
+    from .stability import still_surface_modes, surface_growth
+    try:
+        modes = still_surface_modes(scene)
+    except (SceneError, SimulationError) as exc:
+        print(f"pisph: stability of {scene.name} failed: {exc}", file=sys.stderr)
+        return 1
+    print(f"{scene.name}: still water 10 x 20 particles, periodic, at dx = {scene.dx:g} m, h = {scene.h_factor:g} dx, "
+          f"{scene.kernel}, courant {scene.courant:g}")
+    print(" |eigenvalue|   kind        top layer  2nd layer  deeper   in positions")
+    for m in modes:
+        kind = "oscillating" if m.oscillating else "monotone"
+        print(f"  {m.modulus:10.5f}   {kind:11s} {m.layer_energy[0]:9.2f}  {m.layer_energy[1]:9.2f}  "
+              f"{m.layer_energy[2:].sum():6.2f}   {m.variable_energy['x'] + m.variable_energy['z']:6.2f}")
+    growth = surface_growth(modes)
+    steps_per_second = 1.0 / scene.courant / (scene.h / max(scene.physics.gravity, 1e-30)) ** 0.5
+    if growth > 0:
+        print(f"a surface mode grows by {growth:.2%} per step (about x{(1 + growth) ** steps_per_second:.3g} per second "
+              f"at rest): still water will not stay still; see README, known limits")
+    else:
+        print("no surface mode grows")
     return 0

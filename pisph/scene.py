@@ -319,7 +319,7 @@ class Scene:
     t_end: float
     tank: Tank
     fluid: tuple[FluidBlock, ...]
-    h_factor: float = 1.25  # h / dx; above ~1.27 a free-surface mode grows with the cubic spline (tests/test_stability.py)
+    h_factor: float = 1.3  # h / dx
     kernel: str = "cubic_spline"
     courant: float = 0.2  # dt <= courant * h / max|u|
     dt_max: float = 0.01

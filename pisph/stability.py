@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .particles import FLUID
+from .scene import Scene
 from .simulation import Simulation
 
 VARIABLES = ("x", "z", "u", "w")
@@ -102,3 +103,26 @@ def growing_modes(sim: Simulation, count: int = 5, settle_steps: int = 40) -> li
                           np.array([energy[:, layer == k].sum() / total for k in range(layer.max() + 1)]),
                           {v: float(energy[q].sum() / total) for q, v in enumerate(VARIABLES)}))
     return modes
+
+
+def still_surface_modes(scene: Scene, count: int = 6, columns: int = 10, layers: int = 20) -> list[Mode]:
+    """The `count` largest modes of still water under `scene`'s numerics: a periodic tank `columns` x
+    `layers` particles at its dx, with its kernel, h/dx, courant number, physics, solver block (PPE
+    solved to 1e-12, a new AMG set-up every solve) and shifting; nothing else of the scene."""
+    data = scene.to_dict()
+    width, depth = columns * scene.dx, layers * scene.dx
+    keep = {key: data[key] for key in ("dx", "h_factor", "kernel", "courant", "dt_max", "physics", "shifting")}
+    still = Scene.from_dict({**keep, "name": f"{scene.name}-still-surface", "t_end": 1.0,
+                             "tank": {"length": width, "height": 2.5 * depth, "periodic": True},
+                             "fluid": [{"x_min": 0.0, "x_max": width, "z_min": 0.0, "z_max": depth}],
+                             "solver": {**data["solver"], "ksp_rtol": 1e-12, "amg_reuse": 1}})
+    sim = Simulation(still)
+    try:
+        return growing_modes(sim, count)
+    finally:
+        sim.close()
+
+
+def surface_growth(modes: list[Mode]) -> float:
+    """Largest |eigenvalue| - 1 among the modes with most of their energy in the top two layers (0: none grows)."""
+    return max([m.modulus - 1.0 for m in modes if m.layer_energy[:2].sum() > 0.3] + [0.0])

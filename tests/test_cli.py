@@ -1,5 +1,6 @@
 """The command line and the Python API in plain `python`, as a user runs them."""
 import json
+import re
 import subprocess
 import sys
 import textwrap
@@ -27,6 +28,17 @@ def test_case_with_overrides_writes_its_output(tmp_path):
     info = json.loads((tmp_path / "run_info.json").read_text())
     assert info["scene"]["dx"] == 0.0146 and info["ranks"] == 1
     assert (tmp_path / "particles.h5").is_file() and (tmp_path / "timeseries.csv").is_file()
+
+
+def test_stability_names_the_growing_surface_mode():
+    # solitary_flat's numerics at h = 1.3 dx: the second-layer creep, 1.28 % per step (test_stability.py);
+    # at 1.25 none grows.
+    grows = _pisph("stability", "solitary_flat")
+    assert grows.returncode == 0, grows.stderr
+    growth = re.search(r"a surface mode grows by ([0-9.]+)% per step", grows.stdout)
+    assert growth and 1.0 < float(growth.group(1)) < 1.6  # measured 1.28 %; the bound: the mode, not its digits
+    still = _pisph("stability", "solitary_flat", "h_factor=1.25")
+    assert still.returncode == 0 and "no surface mode grows" in still.stdout
 
 
 def test_scene_file_and_petsc_options(tmp_path):

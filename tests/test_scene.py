@@ -43,7 +43,7 @@ def test_bad_scene_is_refused_naming_the_key(changes, key):
 def test_python_and_dict_construction_agree():
     from_python = Scene(name="s", dx=0.02, t_end=1.0, tank=Tank(1.0, 0.6), fluid=(FluidBlock(0.0, 0.5, 0.0, 0.4),))
     assert Scene.from_dict(_data()) == from_python
-    assert from_python.h == pytest.approx(0.025)  # the default h = 1.25 dx
+    assert from_python.h == pytest.approx(0.026)
 
 
 def test_overrides_replace_dotted_keys_and_revalidate():

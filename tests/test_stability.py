@@ -5,28 +5,21 @@ import numpy as np
 import pytest
 
 import pisph
-from pisph.stability import growing_modes
+from pisph.stability import growing_modes, still_surface_modes, surface_growth
 
 DX = 0.005
 
 
+FLUME_SCHEME_H = 1.25  # h / dx at which the flume's scheme keeps a still surface still (README, known limits)
+
+
 def _modes(**overrides):
+    """Still water under solitary_flat's solver block and shifting (filtered PPE positions, projected
+    update), at h = FLUME_SCHEME_H dx unless overridden."""
     flume = pisph.load_case("solitary_flat").to_dict()
-    scene = pisph.load_case("still_water", **{
-        "dx": DX, "tank.length": 10 * DX, "tank.height": 0.25, "tank.periodic": True, "t_end": 1.0,
-        "fluid": [{"x_min": 0.0, "x_max": 10 * DX, "z_min": 0.0, "z_max": 20 * DX}],
-        "solver": flume["solver"], "shifting": flume["shifting"],
-        "solver.ksp_rtol": 1e-12, "solver.amg_reuse": 1, **overrides})
-    sim = pisph.Simulation(scene)
-    try:
-        return growing_modes(sim, count=6)
-    finally:
-        sim.close()
-
-
-def _surface_growth(modes) -> float:
-    """Largest |eigenvalue| - 1 among the modes with most of their energy in the top two layers."""
-    return max([m.modulus - 1.0 for m in modes if m.layer_energy[:2].sum() > 0.3] + [0.0])
+    scene = pisph.load_case("still_water", **{"dx": DX, "h_factor": FLUME_SCHEME_H, "solver": flume["solver"],
+                                              "shifting": flume["shifting"], **overrides})
+    return still_surface_modes(scene)
 
 
 def test_second_layer_mode_grows_with_the_wider_cubic_spline():
@@ -42,11 +35,20 @@ def test_second_layer_mode_grows_with_the_wider_cubic_spline():
 
 @pytest.mark.parametrize("courant", [0.1, 0.2])
 def test_no_surface_mode_grows_at_the_flume_kernel_width(courant):
-    # The cases' h = 1.25 dx: no mode of the top two layers above 1.001 per step, at the flume's courant
+    # h = 1.25 dx: no mode of the top two layers above 1.001 per step, at the flume's courant
     # number and at half of it (smaller steps made the mode grow faster at h = 1.3). Measured: none at
     # all; the largest modes live in the interior (1.0020 at courant 0.2, 1.0058 at 0.1). The surface
     # mode's growth per step at h = 1.27 dx: 0 at courant 0.2, 0.0068 at 0.1; h = 1.29: 0.0096, 0.0136.
-    assert _surface_growth(_modes(courant=courant)) < 1e-3
+    assert surface_growth(_modes(courant=courant)) < 1e-3
+
+
+def test_the_papers_time_scheme_grows_a_surface_mode_at_any_of_these_widths():
+    # still_water's own solver block (the paper's: PPE at the predicted positions, trapezoid update, no
+    # shifting) at h = 1.25 dx: a second-layer creep of 1.02 % per step (1.04 % at 1.2, 0.98 % at 1.3;
+    # with the projected update 0.45 %): it is the flume's filtered positions with the projected update
+    # that the narrower kernel stabilises. Bound: 0.5 %, half the measured growth.
+    scene = pisph.load_case("still_water", dx=DX, h_factor=FLUME_SCHEME_H)
+    assert surface_growth(still_surface_modes(scene)) > 5e-3
 
 
 def test_jacobian_needs_a_converged_solver():

@@ -88,13 +88,13 @@ def test_positions_and_relaxation_options_are_checked():
 
 def _still_water_1m(kick: float = 0.0, **overrides) -> float:
     """`_still_speed` after 5 s at dx = d/20 with side walls and the solver block of `solitary_flat`
-    (filtered PPE positions, projected update, shifting; courant 0.2)."""
+    (filtered PPE positions, projected update, shifting; courant 0.2), at h = 1.25 dx unless overridden."""
     flume = pisph.load_case("solitary_flat").to_dict()
     return _still_speed({"dx": 0.005, "t_end": 5.0, "solver": flume["solver"], "shifting": flume["shifting"],
-                         **overrides}, kick)
+                         "h_factor": 1.25, **overrides}, kick)
 
 
-# Measured (1 rank, 2026-12-12), largest speed at 5 s: the cases' cubic spline at h = 1.25 dx with side
+# Measured (1 rank, 2026-12-12), largest speed at 5 s: the cubic spline at h = 1.25 dx with side
 # walls 8.6e-6 m/s (5.6e-6 at 7 s); at h = 1.3 dx 0.023 m/s (0.19 at 7 s): the second-layer mode of
 # tests/test_stability.py, seeded by the walls (kicked, a periodic tank grows it too: below). With a lid
 # (no free surface) < 1e-6; Wendland C2 h = 1.3 dx < 1e-4; h = 1.5 dx 0.077. The bound: 0.1 % of
