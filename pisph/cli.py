@@ -160,22 +160,21 @@ def _stability(scene, rank: int, size: int) -> int:
         return 2
     from .stability import still_surface_modes, surface_growth
     try:
-        modes = still_surface_modes(scene)
-    except (SceneError, SimulationError) as exc:
+        modes, dt = still_surface_modes(scene)
+    except (SceneError, SimulationError, ValueError) as exc:
         print(f"pisph: stability of {scene.name} failed: {exc}", file=sys.stderr)
         return 1
     print(f"{scene.name}: still water 10 x 20 particles, periodic, at dx = {scene.dx:g} m, h = {scene.h_factor:g} dx, "
-          f"{scene.kernel}, courant {scene.courant:g}")
+          f"{scene.kernel}, courant {scene.courant:g}: dt = {dt:.4g} s")
     print(" |eigenvalue|   kind        top layer  2nd layer  deeper   in positions")
-    for m in modes:
+    for m in modes[:6]:
         kind = "oscillating" if m.oscillating else "monotone"
         print(f"  {m.modulus:10.5f}   {kind:11s} {m.layer_energy[0]:9.2f}  {m.layer_energy[1]:9.2f}  "
               f"{m.layer_energy[2:].sum():6.2f}   {m.variable_energy['x'] + m.variable_energy['z']:6.2f}")
     growth = surface_growth(modes)
-    steps_per_second = 1.0 / scene.courant / (scene.h / max(scene.physics.gravity, 1e-30)) ** 0.5
     if growth > 0:
-        print(f"a surface mode grows by {growth:.2%} per step (about x{(1 + growth) ** steps_per_second:.3g} per second "
-              f"at rest): still water will not stay still; see README, known limits")
+        print(f"a surface mode grows by {growth:.2%} per step (x{(1 + growth) ** (1.0 / dt):.3g} per second at this dt): "
+              f"still water will not stay still; see README, known limits")
     else:
         print("no surface mode grows")
     return 0

@@ -59,7 +59,7 @@ class Particles:
         return {name: getattr(self, name) for name in FIELDS}
 
     def take(self, index: np.ndarray) -> "Particles":
-        """The particles at `index` (an index or boolean array), copied."""
+        """The particles at `index`: copies for an index or boolean array, views for a slice."""
         return Particles(**{name: a[index] for name, a in self.arrays().items()})
 
     @classmethod

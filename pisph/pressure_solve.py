@@ -83,8 +83,7 @@ def split_rows(indptr, columns, values, lo, hi):
 def split_sorted_rows(indptr, columns, values, lo, hi, index_sample):
     """`split_rows` for rows already sorted by column (`assemble_ppe`), with the indices converted to
     the dtype of `index_sample` (PETSc's): each row is three runs (below lo, inside [lo, hi), above),
-    found by bisection and copied as they are, one pass over the entries. On one rank (lo = 0, hi =
-    the row count) it is the conversion alone and the off-diagonal block is empty."""
+    found by bisection and copied as they are, one pass over the entries."""
     n = indptr.shape[0] - 1
     itype = index_sample.dtype
     d_ptr = np.zeros(n + 1, itype)

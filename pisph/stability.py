@@ -9,9 +9,11 @@ per degree of freedom, two steps per column. One rank only; an analysis tool, ne
 path.
 
 The step must be a smooth function of the state for the differences to mean anything: the PPE is
-solved to `solver.ksp_rtol` <= 1e-10 with a new AMG set-up every solve (`solver.amg_reuse = 1`),
-and the step is always taken from the same saved particle set, time and step count (so that no
-reordering happens in between).
+solved to a relative tolerance <= 1e-10 with a new AMG set-up every solve (`solver.amg_reuse = 1`),
+every evaluation starts from a copy of the same saved particles, time, step count and dt, and the
+free-surface flags must come out the same on both sides of each difference (else: ValueError).
+Scenes with moving bodies (piston, absorbing wall) or instruments are refused: their state is not
+saved.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .particles import FLUID
+from .particles import FLUID, Particles
 from .scene import Scene
 from .simulation import Simulation
 
@@ -41,52 +43,66 @@ class Mode:
         return abs(self.eigenvalue.imag) > 1e-6 * abs(self.eigenvalue)
 
 
+def _copy(particles: Particles) -> Particles:
+    return particles.take(np.arange(len(particles)))
+
+
 def step_jacobian(sim: Simulation, relative_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """(J, fluid gids): J is the Jacobian of one step of `sim` from its present state, over the fluid
     particles' (x, z, u, w), in units of dx for positions and of dx / dt for velocities, rows and
-    columns ordered variable by variable, particles in the order of the returned gids."""
-    solver = sim.scene.solver
+    columns ordered variable by variable, particles in the order of the returned gids. `sim` is left
+    in the state it had."""
+    scene = sim.scene
     if not sim.decomposition.serial:
         raise ValueError("step_jacobian: one rank only")
-    if solver.ksp_rtol > 1e-10 or solver.amg_reuse != 1:
-        raise ValueError("step_jacobian: needs solver.ksp_rtol <= 1e-10 and solver.amg_reuse = 1, or the "
-                         "differences are solver noise")
-    saved = sim.particles.take(slice(0, sim.n_owned))
-    time, count = sim.time, sim.step_count
+    if sim.projection.solver.rtol > 1e-10 or scene.solver.amg_reuse != 1:
+        raise ValueError("step_jacobian: needs a PPE tolerance (solver.ksp_rtol, or -ksp_rtol) <= 1e-10 and "
+                         "solver.amg_reuse = 1, or the differences are solver noise")
+    if scene.wave_maker is not None or scene.absorber is not None or sim.instruments.active:
+        raise ValueError("step_jacobian: a scene without wave maker, absorber or instruments (their state is not saved)")
+    saved = sim.particles.take(np.arange(sim.n_owned))
+    time, count, dt, history = sim.time, sim.step_count, sim.dt, len(sim.history)
     fluid = np.flatnonzero(saved.kind == FLUID)
     gids = saved.gid[fluid]
-    dt = sim.dt if sim.dt > 0 else sim.scene.dt_max
-    scale = np.array([sim.scene.dx, sim.scene.dx, sim.scene.dx / dt, sim.scene.dx / dt])
+    unit_dt = dt if dt > 0 else scene.dt_max
+    scale = np.array([scene.dx, scene.dx, scene.dx / unit_dt, scene.dx / unit_dt])
     base = np.array([getattr(saved, v)[fluid] for v in VARIABLES]) / scale[:, None]
 
-    def step(state: np.ndarray) -> np.ndarray:
-        sim.particles = saved.take(slice(None))
-        sim.n_owned = len(sim.particles)
+    def step(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sim.particles = _copy(saved)
+        sim.n_owned = len(saved)
         for v, values in zip(VARIABLES, state * scale[:, None]):
             getattr(sim.particles, v)[fluid] = values
-        sim.time, sim.step_count = time, count
+        sim.time, sim.step_count, sim.dt = time, count, dt
         sim.step()
         p = sim.particles
         order = np.argsort(p.gid[:sim.n_owned])
         where = order[np.searchsorted(p.gid[:sim.n_owned][order], gids)]
-        return np.array([getattr(p, v)[where] for v in VARIABLES]) / scale[:, None]
+        return np.array([getattr(p, v)[where] for v in VARIABLES]) / scale[:, None], p.free_surface[where]
 
     m = fluid.size
     jacobian = np.empty((4 * m, 4 * m))
-    for column in range(4 * m):
-        variable, i = divmod(column, m)
-        plus, minus = base.copy(), base.copy()
-        plus[variable, i] += relative_step
-        minus[variable, i] -= relative_step
-        jacobian[:, column] = ((step(plus) - step(minus)) / (2.0 * relative_step)).ravel()
-    sim.particles, sim.n_owned = saved, len(saved)
-    sim.time, sim.step_count = time, count
-    sim.history.clear()
+    try:
+        for column in range(4 * m):
+            variable, i = divmod(column, m)
+            plus, minus = base.copy(), base.copy()
+            plus[variable, i] += relative_step
+            minus[variable, i] -= relative_step
+            (after_plus, surface_plus), (after_minus, surface_minus) = step(plus), step(minus)
+            if not np.array_equal(surface_plus, surface_minus):
+                raise ValueError(f"step_jacobian: the free-surface flags differ between the two sides of column "
+                                 f"{column}: the step is not smooth here (settle longer or change relative_step)")
+            jacobian[:, column] = ((after_plus - after_minus) / (2.0 * relative_step)).ravel()
+    finally:
+        sim.particles, sim.n_owned = saved, len(saved)
+        sim.time, sim.step_count, sim.dt = time, count, dt
+        del sim.history[history:]
     return jacobian, gids
 
 
-def growing_modes(sim: Simulation, count: int = 5, settle_steps: int = 40) -> list[Mode]:
-    """The `count` modes of largest |eigenvalue| of one step of `sim` after `settle_steps` steps."""
+def growing_modes(sim: Simulation, count: int | None = None, settle_steps: int = 40) -> list[Mode]:
+    """The modes of one step of `sim` after `settle_steps` steps, largest |eigenvalue| first (`count`
+    of them; all if None)."""
     for _ in range(settle_steps):
         sim.step()
     jacobian, gids = step_jacobian(sim)
@@ -105,10 +121,13 @@ def growing_modes(sim: Simulation, count: int = 5, settle_steps: int = 40) -> li
     return modes
 
 
-def still_surface_modes(scene: Scene, count: int = 6, columns: int = 10, layers: int = 20) -> list[Mode]:
-    """The `count` largest modes of still water under `scene`'s numerics: a periodic tank `columns` x
-    `layers` particles at its dx, with its kernel, h/dx, courant number, physics, solver block (PPE
-    solved to 1e-12, a new AMG set-up every solve) and shifting; nothing else of the scene."""
+def still_surface_modes(scene: Scene, columns: int = 10, layers: int = 20) -> tuple[list[Mode], float]:
+    """(every mode, largest |eigenvalue| first; the time step) of still water under `scene`'s numerics:
+    a periodic tank `columns` x `layers` particles at its dx, with its kernel, h/dx, courant number,
+    physics, solver block (PPE solved to 1e-12, a new AMG set-up every solve) and shifting; nothing
+    else of the scene. Gravity must act and no body force: the tank must be at rest."""
+    if scene.physics.gravity <= 0 or scene.physics.body_force != 0:
+        raise ValueError(f"still_surface_modes: {scene.name} has no gravity or a body force: its water is not at rest")
     data = scene.to_dict()
     width, depth = columns * scene.dx, layers * scene.dx
     keep = {key: data[key] for key in ("dx", "h_factor", "kernel", "courant", "dt_max", "physics", "shifting")}
@@ -118,11 +137,12 @@ def still_surface_modes(scene: Scene, count: int = 6, columns: int = 10, layers:
                              "solver": {**data["solver"], "ksp_rtol": 1e-12, "amg_reuse": 1}})
     sim = Simulation(still)
     try:
-        return growing_modes(sim, count)
+        return growing_modes(sim), sim.dt
     finally:
         sim.close()
 
 
 def surface_growth(modes: list[Mode]) -> float:
-    """Largest |eigenvalue| - 1 among the modes with most of their energy in the top two layers (0: none grows)."""
+    """Largest |eigenvalue| - 1 among the modes with at least 30 % of their energy in the top two layers
+    (0: none grows). Pass every mode: a surface mode may rank below many interior ones."""
     return max([m.modulus - 1.0 for m in modes if m.layer_energy[:2].sum() > 0.3] + [0.0])

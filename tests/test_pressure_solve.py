@@ -26,7 +26,7 @@ def test_split_rows_keeps_every_entry_in_its_block_sorted():
 
 def test_split_sorted_rows_equals_the_general_split():
     # The fast split of `assemble_ppe`'s sorted rows must give exactly the blocks of `split_rows`,
-    # with the indices in the requested dtype; also on one rank (lo = 0, hi = all rows: no off block).
+    # with the indices in the requested dtype; also when [lo, hi) holds every column (no off block).
     rng = np.random.default_rng(4)
     n_rows = 60
     counts = rng.integers(1, 25, n_rows)

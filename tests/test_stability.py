@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import pisph
-from pisph.stability import growing_modes, still_surface_modes, surface_growth
+from pisph.stability import growing_modes, step_jacobian, still_surface_modes, surface_growth
 
 DX = 0.005
 
@@ -19,14 +19,16 @@ def _modes(**overrides):
     flume = pisph.load_case("solitary_flat").to_dict()
     scene = pisph.load_case("still_water", **{"dx": DX, "h_factor": FLUME_SCHEME_H, "solver": flume["solver"],
                                               "shifting": flume["shifting"], **overrides})
-    return still_surface_modes(scene)
+    return still_surface_modes(scene)[0]
 
 
 def test_second_layer_mode_grows_with_the_wider_cubic_spline():
     # h = 1.3 dx: a real eigenvalue 1.0128 (growth x12 per second at dt = 5.1 ms): the heights of the
     # second layer's particles alternating from particle to particle (2 dx), a creep (the velocities,
-    # in units of dx / dt, carry < 0.1 % of the mode), 56 % of the mode in that layer (measured 2026-12-12). It is what grew in the 1 m tanks of test_wave_damping. Bound: 1.005,
-    # 2.6 times below the measured growth and above the neutral modes of the interior (< 1.0031).
+    # in units of dx / dt, carry < 0.1 % of the mode), 56 % of the mode in that layer (measured
+    # 2026-12-12). It is what grew in the 1 m tanks of test_wave_damping. Bound: 1.005, 2.6 times below
+    # the measured growth, above the monotone modes near the floor (1.0031 after the 40 settling
+    # steps; they shrink with longer settling, the surface mode does not).
     modes = _modes(h_factor=1.3)
     top = max(modes, key=lambda m: m.modulus)
     assert not top.oscillating and top.modulus > 1.005
@@ -35,10 +37,12 @@ def test_second_layer_mode_grows_with_the_wider_cubic_spline():
 
 @pytest.mark.parametrize("courant", [0.1, 0.2])
 def test_no_surface_mode_grows_at_the_flume_kernel_width(courant):
-    # h = 1.25 dx: no mode of the top two layers above 1.001 per step, at the flume's courant
-    # number and at half of it (smaller steps made the mode grow faster at h = 1.3). Measured: none at
-    # all; the largest modes live in the interior (1.0020 at courant 0.2, 1.0058 at 0.1). The surface
-    # mode's growth per step at h = 1.27 dx: 0 at courant 0.2, 0.0068 at 0.1; h = 1.29: 0.0096, 0.0136.
+    # h = 1.25 dx: no mode with 30 % or more in the top two layers grows by 1e-3 per step, at the flume's
+    # courant number (dt is then the viscous bound, 4.9 ms) and at half of it (smaller steps made the
+    # mode grow faster at h = 1.3). Measured over all 800 modes: 5e-5 and 2e-4; the largest modes live
+    # near the floor (1.0020 at courant 0.2, 1.0058 at 0.1). h = 1.27: 1e-4 and 0.0068 (its largest,
+    # 1.0035 at 0.2, is the creep spread over alternating layers, 13 % in the top two); h = 1.29:
+    # 0.0096 and 0.0136. Bound 1e-3: 5 times the measured value at 0.1.
     assert surface_growth(_modes(courant=courant)) < 1e-3
 
 
@@ -48,11 +52,35 @@ def test_the_papers_time_scheme_grows_a_surface_mode_at_any_of_these_widths():
     # with the projected update 0.45 %): it is the flume's filtered positions with the projected update
     # that the narrower kernel stabilises. Bound: 0.5 %, half the measured growth.
     scene = pisph.load_case("still_water", dx=DX, h_factor=FLUME_SCHEME_H)
-    assert surface_growth(still_surface_modes(scene)) > 5e-3
+    assert surface_growth(still_surface_modes(scene)[0]) > 5e-3
 
 
-def test_jacobian_needs_a_converged_solver():
-    sim = pisph.Simulation(pisph.load_case("still_water", t_end=0.1))
-    with pytest.raises(ValueError, match="ksp_rtol"):
-        growing_modes(sim, settle_steps=0)
-    sim.close()
+def test_jacobian_refuses_what_it_cannot_difference():
+    tiny = {"dx": DX, "tank.length": 10 * DX, "tank.height": 0.25, "tank.periodic": True, "t_end": 1.0,
+            "fluid": [{"x_min": 0.0, "x_max": 10 * DX, "z_min": 0.0, "z_max": 20 * DX}]}
+    sim = pisph.Simulation(pisph.load_case("still_water", **tiny))  # ksp_rtol 1e-8: solver noise
+    try:
+        with pytest.raises(ValueError, match="tolerance"):
+            growing_modes(sim, settle_steps=0)
+    finally:
+        sim.close()
+    with pytest.raises(ValueError, match="not at rest"):
+        still_surface_modes(pisph.load_case("poiseuille"))
+
+
+def test_jacobian_leaves_the_simulation_as_it_found_it():
+    tiny = {"dx": DX, "tank.length": 6 * DX, "tank.height": 0.1, "tank.periodic": True, "t_end": 1.0,
+            "fluid": [{"x_min": 0.0, "x_max": 6 * DX, "z_min": 0.0, "z_max": 6 * DX}],
+            "solver.ksp_rtol": 1e-12, "solver.amg_reuse": 1}
+    sim = pisph.Simulation(pisph.load_case("still_water", **tiny))
+    try:
+        for _ in range(5):
+            sim.step()
+        before = {k: getattr(sim.particles, k)[:sim.n_owned].copy() for k in ("gid", "x", "z", "u", "w")}
+        state = (sim.time, sim.step_count, sim.dt, len(sim.history))
+        step_jacobian(sim)
+        assert (sim.time, sim.step_count, sim.dt, len(sim.history)) == state
+        for k, values in before.items():
+            assert np.array_equal(getattr(sim.particles, k)[:sim.n_owned], values), k  # bit for bit
+    finally:
+        sim.close()
