@@ -152,6 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+# Growth per step of a surface mode worth a warning: x1.2 per second at dt = 5 ms. The still tanks of
+# tests/test_wave_damping.py stay still at 2e-4 per step (h = 1.25 dx, courant 0.1) and grow at 0.0128.
+SURFACE_GROWTH_NOTICE = 1e-3
+
+
 def _stability(scene, rank: int, size: int) -> int:
     """Print the largest modes of one step about still water under the scene's numerics."""
     if size > 1:
@@ -172,9 +177,9 @@ def _stability(scene, rank: int, size: int) -> int:
         print(f"  {m.modulus:10.5f}   {kind:11s} {m.layer_energy[0]:9.2f}  {m.layer_energy[1]:9.2f}  "
               f"{m.layer_energy[2:].sum():6.2f}   {m.variable_energy['x'] + m.variable_energy['z']:6.2f}")
     growth = surface_growth(modes)
-    if growth > 0:
+    if growth > SURFACE_GROWTH_NOTICE:
         print(f"a surface mode grows by {growth:.2%} per step (x{(1 + growth) ** (1.0 / dt):.3g} per second at this dt): "
               f"still water will not stay still; see README, known limits")
     else:
-        print("no surface mode grows")
+        print(f"no surface mode grows by more than {SURFACE_GROWTH_NOTICE:.1%} per step (largest {growth:.3%})")
     return 0
