@@ -81,6 +81,13 @@ def test_failure_on_one_rank_ends_both(how, code, tmp_path):
         assert "pisph: rank 1 failed: RuntimeError: injected failure on rank 1" in result.stderr
 
 
+def test_stability_on_two_ranks_is_refused_on_both_without_a_hang():
+    # one line on rank 0, exit status 2 on every rank, no collective call left waiting (timeout 120 s)
+    result = _mpirun(2, "-m", "pisph", "stability", "still_water", timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.count("pisph: stability runs on one rank") == 1
+
+
 def test_cli_on_two_ranks_writes_one_output(tmp_path):
     result = _mpirun(2, "-m", "pisph", "case", "dam_break", "t_end=0.02", "dx=0.0146", "--out", tmp_path)
     assert result.returncode == 0, result.stderr
