@@ -120,23 +120,14 @@ class Projection:
                                                    self.kernel, n, g * dt * dt)
             surface = detect_free_surface(rho_star, p.kind[:n], rho0, sc.solver.free_surface_ratio)
             if sc.solver.ppe_source == "density_invariant":
-                # solver.density_relaxation (alpha): the paper's Eq. (10) (alpha = 1) asks the step to remove
-                # the whole density error. Under the free surface that error never vanishes (the second layer
-                # of a lattice sums to 0.995 rho0 with the cubic spline, h = 1.3 dx), and the loop of solve and
-                # response through the truncated support overshoots: still water 1 m x 0.1 m at d/20 grows
-                # a surface-layer mode, x10-100 per second, seeded by side walls or by a 5e-5 m/s velocity kick
-                # (periodic); faster at smaller dt (courant 0.1: blow-up at 2.9 s). Measured, periodic + kick,
-                # largest speed at 5 s, courant 0.2: alpha 1: 0.054 m/s; 0.75: 1.8e-3; 0.5: 4.4e-4 (flat,
-                # like Wendland); 0.25: 0.41 (large from the first second). At courant 0.1 alpha 0.5 is not
-                # enough (0.28 m/s; 0.25: 0.038), nor at 0.15 (0.013), and at 0.3 a particle went through the
-                # floor at 3.1 s: the window is narrow and depends on dt. (The divergence-free source is worse:
-                # without its density correction the kicked tank blew up at 2.3 s, with 0.1 of Eq. (10) added
-                # 0.46 m/s. Next to try: a PPE matrix consistent with the gradient and divergence.)
-                # In the flume (0.5, d/20):
-                # walled still water stays still to 7 s (< 1e-4 m/s; 0.19 with 1), A/d = 0.2 unchanged (crest
-                # 1.012 A, 2.0 % over 20 d), A/d = 0.45 1.13 A at 5 d but ~1.0 A from 10 d on (1.7 % over
-                # 10-25 d); but a 9 s run at d/10 sent a fluid particle through the floor at the stopped piston's
-                # foot (8.5 s). So the default stays the paper's 1 until the piston corner is robust.
+                # solver.density_relaxation (alpha): the paper's Eq. (10) is alpha = 1. Under a free surface the
+                # step grows a second-layer creep (`pisph.stability`; README, known limits): per step by about
+                # alpha |lambda| against gravity's ~g dt^2 / dx, so alpha < 1 slows it (h = 1.3 dx, flume scheme,
+                # courant 0.2: 1.28 % per step at 1, 0.91 % at 0.75, 0.36 % at 0.5) but does not remove it
+                # (courant 0.1, alpha 0.5: 1.1 %); h = 1.25 dx does. Kicked periodic 1 m tank, largest speed at
+                # 5 s, courant 0.2: alpha 1: 0.054 m/s, 0.5: 4.4e-4. In the flume (0.5, d/20): A/d = 0.2
+                # unchanged (crest 1.012 A, 2.0 % over 20 d), A/d = 0.45 1.13 A at 5 d, ~1.0 A from 10 d on; a
+                # 9 s run at d/10 sent a particle through the floor at the stopped piston's foot (8.5 s).
                 source = sc.solver.density_relaxation * (rho0 - rho_star) / (rho0 * dt * dt)
             else:
                 source = operators.velocity_divergence(nl.offsets, nl.indices, x_star, z_star, u_star, w_star, p.mass,

@@ -47,6 +47,13 @@ def _copy(particles: Particles) -> Particles:
     return particles.take(np.arange(len(particles)))
 
 
+def _where(sim: Simulation, gids: np.ndarray) -> np.ndarray:
+    """Local indices of the owned particles with these gids (a step may reorder the particles)."""
+    owned = sim.particles.gid[:sim.n_owned]
+    order = np.argsort(owned)
+    return order[np.searchsorted(owned[order], gids)]
+
+
 def step_jacobian(sim: Simulation, relative_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """(J, fluid gids): J is the Jacobian of one step of `sim` from its present state, over the fluid
     particles' (x, z, u, w), in units of dx for positions and of dx / dt for velocities, rows and
@@ -75,9 +82,7 @@ def step_jacobian(sim: Simulation, relative_step: float = 1e-6) -> tuple[np.ndar
             getattr(sim.particles, v)[fluid] = values
         sim.time, sim.step_count, sim.dt = time, count, dt
         sim.step()
-        p = sim.particles
-        order = np.argsort(p.gid[:sim.n_owned])
-        where = order[np.searchsorted(p.gid[:sim.n_owned][order], gids)]
+        p, where = sim.particles, _where(sim, gids)
         return np.array([getattr(p, v)[where] for v in VARIABLES]) / scale[:, None], p.free_surface[where]
 
     m = fluid.size
@@ -107,9 +112,7 @@ def growing_modes(sim: Simulation, count: int | None = None, settle_steps: int =
         sim.step()
     jacobian, gids = step_jacobian(sim)
     values, vectors = np.linalg.eig(jacobian)
-    p = sim.particles
-    order = np.argsort(p.gid[:sim.n_owned])
-    z = p.z[order[np.searchsorted(p.gid[:sim.n_owned][order], gids)]]
+    z = sim.particles.z[_where(sim, gids)]
     layer = np.round((z.max() - z) / sim.scene.dx).astype(int)  # 0: the top layer
     modes = []
     for j in np.argsort(-np.abs(values))[:count]:
