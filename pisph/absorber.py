@@ -4,9 +4,18 @@ A long wave of elevation eta on depth d carries the depth-mean velocity u = c et
 c = sqrt(g (d + eta)) (the same relation the piston wave maker follows, `wave_maker.py`). A wall
 that moves with that velocity is transparent to the wave: it neither reflects it nor holds back
 the mass it carries (a damping zone does both, `damping.py`). eta is read by the column gauge
-(`instruments.water_depth`) a few particle spacings in front of the wall, summed over all
-ranks; the wall moves by u dt each step, forwards or back, within [L, L + room]; running out of
-room ends the run with a message naming `absorber.room`.
+(`instruments.water_depth`) a distance delta = 4 dx in front of the wall (the column integral
+needs water on both sides), summed over all ranks. A wave travelling at c passes the gauge
+delta / c before it reaches the wall, so the wall takes the reading of delta / c ago. Moving
+with the current reading is a phase lead of 0.04 s at dx = d/10, which sends back a
+derivative-shaped pulse of up to (delta / c) max|d eta/dt| = 0.77 k delta A (12 % of an
+A/d = 0.2 solitary wave). Measured (dx = d/10, 4 m flume, 0.3 s running mean, within 0.7 s of
+the reflected crest's passage): the trough sent back fell from 1.9 / 2.2 mm to 1.3 / 1.5 mm at
+15 / 20 d. The whole record's reflection stays ~18-21 % (tests/test_flume.py): after the wave
+the water in front of the moved wall is disordered and oscillates by +-5 mm, which the wall
+follows (a low-pass filter on the reading did not change that). The wall moves by u dt
+each step, forwards or back, within [L, L + room]; running out of room ends the run with a
+message naming `absorber.room`.
 """
 from __future__ import annotations
 
@@ -31,11 +40,19 @@ class AbsorbingWall:
         self.velocity = 0.0
         self.elevation = 0.0
         self.reading_offset = 2.0 * COLUMN_H_FACTOR * scene.dx  # gauge this far in front of the wall
+        self.readings: list[tuple[float, float]] = []  # (time, eta at the gauge), the last delta / c of them
 
-    def measure(self, p, n: int) -> float:
-        """The wall's velocity for the coming step from eta in front of it (collective)."""
+    def measure(self, p, n: int, time: float) -> float:
+        """The wall's velocity for the coming step from eta in front of it (collective): the reading
+        of the gauge delta / c ago, c = sqrt(g (d + eta)), interpolated between the stored ones."""
         x = np.array([self.start + self.position - self.reading_offset])
-        eta = float(water_depth(x, p, n, self.scene.dx, self.decomposition)[0]) - self.depth
+        now = float(water_depth(x, p, n, self.scene.dx, self.decomposition)[0]) - self.depth
+        self.readings.append((time, now))
+        lag = self.reading_offset / math.sqrt(self.gravity * max(self.depth + now, 1e-3 * self.depth))
+        while len(self.readings) > 2 and self.readings[1][0] <= time - lag:
+            self.readings.pop(0)  # keep one reading at or before time - lag
+        times, values = zip(*self.readings)
+        eta = float(np.interp(time - lag, times, values))  # before the first reading: the first (still water)
         self.elevation = eta
         depth = max(self.depth + eta, 1e-3 * self.depth)
         self.velocity = math.sqrt(self.gravity * depth) * eta / depth

@@ -163,8 +163,8 @@ class Simulation:
                 dt = max_dt / math.ceil(max_dt / dt - 1e-9)
         if self.paddle is not None:  # the piston's velocity over this step: the analytic one at its end
             owned.u[owned.body == PADDLE] = self.paddle.velocity(self.time + dt)
-        if self.absorber is not None:  # the end wall's, from the water in front of it now
-            owned.u[owned.body == ABSORBER] = self.absorber.measure(owned, len(owned))
+        if self.absorber is not None:  # the end wall's, from the water in front of it
+            owned.u[owned.body == ABSORBER] = self.absorber.measure(owned, len(owned), self.time)
         with self.timers.stage("halo_exchange"):
             # Halo: the neighbour-list radius twice over, for the wall particles' own fluid neighbours.
             self.particles = decomposition.build_halo(owned, 2.0 * self.projection.list_radius(max_speed, dt))

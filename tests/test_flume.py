@@ -218,3 +218,35 @@ def test_absorber_geometry_and_refusals():
     assert np.all(p.normal_z[floor_beyond] == 1.0)
     with pytest.raises(pisph.SceneError, match="absorber.room"):
         _flume(**{"absorber": {"room": -1.0}})
+
+
+def test_absorbing_wall_moves_with_the_wave_at_the_wall_not_at_its_gauge(monkeypatch):
+    # The wall reads eta delta = 4 dx in front of itself; a wave travelling at c is there delta / c
+    # before it reaches the wall, so the wall must move with the reading of delta / c ago. Fed a
+    # solitary wave (A/d = 0.2) that the column gauge would read exactly, its velocity is the
+    # depth-mean velocity c eta / (d + eta) of the wave at the wall line.
+    import pisph.absorber as absorber
+    scene = _flume(**{"absorber": {"room": 0.3}, "damping": None})
+    d, g, amplitude = scene.still_water_depth, scene.physics.gravity, 0.02
+    k, c = math.sqrt(3 * amplitude / (4 * d ** 3)), math.sqrt(g * (d + amplitude))
+    t = {"now": 0.0}
+
+    def eta(x, time):
+        return amplitude / np.cosh(k * (x - 2.0 - c * time)) ** 2  # crest at x = 2 m at t = 0
+
+    monkeypatch.setattr(absorber, "water_depth", lambda x, *args: d + eta(np.asarray(x), t["now"]))
+    wall = absorber.AbsorbingWall(scene, decomposition=None)
+    dt, errors = 0.004, []
+    for step in range(int(1.5 / dt)):  # the crest reaches the wall (3 m) at t = 0.92 s
+        t["now"] = step * dt
+        u = wall.measure(None, 0, t["now"])
+        at_wall = eta(wall.start, t["now"])
+        expected = math.sqrt(g * (d + at_wall)) * at_wall / (d + at_wall)
+        errors.append(u - expected)
+        wall.position = 0.0  # keep the wall (and its gauge) where the wave is known
+    peak = math.sqrt(g * (d + amplitude)) * amplitude / (d + amplitude)
+    # what is left: the local celerity sqrt(g (d + eta)) that sets the delay instead of the wave's c
+    # (the delay is 4 % short at the crest: 0.0015 s of 0.037 s) and the linear interpolation between
+    # readings 0.004 s apart; 2 % of the peak velocity bounds both. Without the delay the wall runs
+    # ahead by delta / c = 0.037 s: an error of 0.77 k delta = 12 % of the peak.
+    assert max(abs(e) for e in errors) < 0.02 * peak
