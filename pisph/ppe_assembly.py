@@ -15,6 +15,21 @@ with S_a the source of Eq. (10). What is known of a neighbour is substituted:
   k_as c_s moves to the right-hand side. This is the Neumann condition
   dP/dn = rho0 g.n imposed inside the matrix.
 
+With `solver.laplacian = "corrected"` (moment_floor >= 0) every pair coefficient becomes
+
+    k_ab + V_b m_a . L_a grad_a W_ab,   m_a = sum_b k_ab r_ab,
+
+L_a the renormalisation of the corrected pressure gradient (`operators.pressure_gradient_corrected`,
+its eigenvalues floored at moment_floor). The row is then sum_b k_ab (P_a - P_b) - m_a . G_a(P),
+G_a the corrected gradient, which vanishes for a linear pressure on any particle arrangement:
+Eq. (20) does not (its error is k_ab r_ab . grad P, first order in the disorder). Under gravity
+that error is what made disordered still water unstable: a particle displaced upwards was given
+its neighbours' mean pressure, higher than the hydrostatic one at its new height, and the
+gradient pushed it further (measured with `pisph.stability` on a jittered periodic tank,
+h = 1.25 dx, divergence-free source: 1.44 per step with Eq. (20), 1.009 corrected; with no
+gravity 1.0002 either way). The correction uses the neighbours of a only, so the row keeps its
+pattern; it is not symmetric and may have positive off-diagonals (GMRES, not CG).
+
 A surface particle's own row is P_a = 0, and so is the row of a particle
 that sees only walls (its diagonal vanishes once the wall pressure, which
 then follows its own, is substituted). Duplicate columns are merged and every
@@ -28,6 +43,7 @@ import numpy as np
 from numba import njit
 
 from .kernels import kernel_derivative, kernel_value
+from .operators import _floored_inverse
 from .particles import FLUID
 
 
@@ -44,7 +60,7 @@ def _add(cols, vals, start, pos, col, value):
 
 @njit(cache=True)
 def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
-                 source, unknown_particles, h, kernel):
+                 source, unknown_particles, h, kernel, moment_floor=-1.0):
     """CSR arrays (indptr, columns, values) and right-hand side of the PPE.
 
     unknown_particles: local indices of the owned fluid particles, in row order.
@@ -79,6 +95,30 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
             continue
         rhs_a = -source[a]
         scale = 0.0
+        # moment_floor >= 0: the Laplacian made exact for a linear pressure (first-moment correction):
+        # k_ab -> k_ab + V_b m_a . L_a grad_a W_ab, m_a = sum_b k_ab r_ab, L_a the renormalisation of the
+        # corrected gradient (its eigenvalues floored at moment_floor).
+        mx = mz = 0.0
+        l11 = l12 = l22 = 0.0
+        if moment_floor >= 0.0:
+            m11 = m12 = m22 = 0.0
+            for k in range(offsets[a], offsets[a + 1]):
+                b = indices[k]
+                rx = x[a] - x[b]
+                rz = z[a] - z[b]
+                dist = math.sqrt(rx * rx + rz * rz)
+                dw = kernel_derivative(dist, h, kernel)
+                if dw == 0.0:
+                    continue
+                rab = rho[a] + rho[b]
+                coef = -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
+                mx += coef * rx
+                mz += coef * rz
+                f = mass[b] / rho[b] * dw / dist
+                m11 -= f * rx * rx
+                m12 -= f * rx * rz
+                m22 -= f * rz * rz
+            l11, l12, l22 = _floored_inverse(m11, m12, m22, moment_floor)
         # Fluid neighbours first, each appended once; then the solid ones, whose pressure
         # spreads over fluid columns that may already be in the row, so they are merged.
         for sweep in range(2):
@@ -94,6 +134,10 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
                     continue
                 rab = rho[a] + rho[b]
                 coef = -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
+                if moment_floor >= 0.0:
+                    gx = dw * rx / dist
+                    gz = dw * rz / dist
+                    coef += mass[b] / rho[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
                 vals[start] += coef
                 scale += coef
                 if sweep == 0:

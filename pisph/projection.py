@@ -70,6 +70,8 @@ class Projection:
                                      reuse_setup=scene.solver.amg_reuse)
         self.ppe_iterations = 0
         self._closed = False  # no free surface this step: pressure fixed at one particle
+        # the corrected Laplacian uses the corrected gradient's renormalisation, with its floor
+        self._moment_floor = scene.solver.gradient_eigenvalue_floor if scene.solver.laplacian == "corrected" else -1.0
 
     def list_radius(self, max_speed: float, dt: float) -> float:
         """Neighbour-list radius: the support plus twice the distance the fastest particle can travel
@@ -322,7 +324,7 @@ class Projection:
         with self.timers.stage("ppe_assembly"):
             indptr, cols, vals, rhs = assemble_ppe(nl.offsets, nl.indices, x, z, p.mass, rho_ref, p.kind, surface,
                                                    row_of, weight_sum, wall_constant, source, unknown, self.h,
-                                                   self.kernel)
+                                                   self.kernel, self._moment_floor)
         initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
         solution, stats = self.solver.solve(indptr, cols, vals, rhs, initial, offset, rows_sorted=True)
         self.timers.add("ppe_assembly", stats.matrix_seconds)

@@ -28,6 +28,7 @@ H_FACTOR_RANGE = (1.0, 1.8)
 COURANT_RANGE = (0.1, 0.5)
 PPE_SOURCES = ("density_invariant", "divergence_free")
 PRESSURE_GRADIENTS = ("corrected", "symmetric")
+LAPLACIANS = ("standard", "corrected")
 POSITION_UPDATES = ("trapezoid", "projected")
 PPE_POSITIONS = ("predicted", "start", "filtered")
 WAVE_MAKERS = ("solitary",)
@@ -117,6 +118,9 @@ class Solver:
     noise_damping: float = 2.0  # with ppe_positions = "filtered"
     density_correction: bool = True  # with divergence_free: second solve moving particles back to rho0
     pressure_gradient: str = "corrected"  # renormalised difference form; "symmetric" is the paper's Eq. (17)
+    # PPE Laplacian (`ppe_assembly.py`): "standard" is the paper's Eq. (20); "corrected" adds the first-moment
+    # correction that makes it exact for a linear pressure on disordered particles (the hydrostatic field).
+    laplacian: str = "standard"
     # Floor on the eigenvalues of the renormalisation matrix of the corrected gradient. 0.4 keeps the top
     # layer of a lattice exact (its eigenvalues are 0.50 and 0.77), so still water stays hydrostatic; 1.0
     # never amplifies a truncated support, which keeps violent flows (surge, impact) from gaining energy.
@@ -146,6 +150,7 @@ class Solver:
             raise SceneError(f"solver.ppe_positions = {self.ppe_positions!r} needs solver.position_update = "
                              f"'projected' (with the trapezoid update every wave grows)")
         _one_of(self.pressure_gradient, PRESSURE_GRADIENTS, "solver.pressure_gradient")
+        _one_of(self.laplacian, LAPLACIANS, "solver.laplacian")
         _in_range(self.gradient_eigenvalue_floor, 0.1, 1.0, "solver.gradient_eigenvalue_floor")
         _in_range(self.free_surface_ratio, 0.5, 1.0, "solver.free_surface_ratio", open_low=True)
         _in_range(self.ksp_rtol, 0.0, 1.0e-2, "solver.ksp_rtol", open_low=True)

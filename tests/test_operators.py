@@ -92,6 +92,33 @@ def test_ppe_rows_give_the_laplacian_of_a_quadratic(kernel):
     assert np.all(diagonal > 0)
 
 
+def _rows(x, z, h, nl, mass, kind, kernel, moment_floor):
+    n = x.size
+    unknown = np.arange(n)
+    return assemble_ppe(nl.offsets, nl.indices, x, z, mass, np.full(n, RHO0), kind, np.zeros(n, np.bool_), unknown,
+                        np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel, moment_floor)
+
+
+@pytest.mark.parametrize("kernel", [CUBIC_SPLINE, WENDLAND_C2])
+def test_corrected_laplacian_is_exact_for_a_linear_pressure_on_disordered_particles(kernel):
+    # The hydrostatic field must satisfy the interior rows (lap P = 0) whatever the arrangement. With
+    # 0.2 dx of jitter Eq. (20) reads a linear P as a Laplacian of up to 0.45 (cubic) / 0.66 (Wendland)
+    # times |grad P| / dx (measured); the corrected rows give 2.5e-14 of it (round-off; the bound
+    # 1e-6 only says "round-off, not first order in the disorder").
+    x, z, h, nl, mass, kind, interior = _setup(kernel, jitter=0.2)
+    p = 3000.0 * x - 9810.0 * z + 50.0
+    standard = csr_matvec(*_rows(x, z, h, nl, mass, kind, kernel, -1.0)[:3], p) * RHO0
+    corrected = csr_matvec(*_rows(x, z, h, nl, mass, kind, kernel, 0.4)[:3], p) * RHO0
+    scale = 9810.0 / DX
+    assert np.abs(standard[interior]).max() > 0.05 * scale  # the error the correction removes is there
+    assert np.abs(corrected[interior]).max() < 1e-6 * scale
+    # on a lattice the correction vanishes (m_a = 0 by symmetry): the same rows as Eq. (20)
+    x, z, h, nl, mass, kind, interior = _setup(kernel)
+    quadratic = x ** 2 + 2 * z ** 2
+    a, b = (csr_matvec(*_rows(x, z, h, nl, mass, kind, kernel, f)[:3], quadratic) for f in (-1.0, 0.4))
+    assert np.allclose(a[interior], b[interior], rtol=1e-9)
+
+
 def test_divergence_of_linear_velocity():
     # Difference form: exact zero for uniform flow; a linear field to the lattice moment
     # (sum_b V (x_b - x_a)^2 |dW/dr| / r = 1.011 for the cubic spline at h = 1.3 dx).

@@ -1,6 +1,6 @@
 """Linear stability of the still-water step (`pisph.stability`): the modes that grow, read off the
 Jacobian of one step about a settled periodic tank 10 x 20 particles (dx = d/20, the flume's solver
-block), in a few seconds instead of seconds of simulated time."""
+block, or the density-invariant one it replaced), in a few seconds instead of seconds of simulated time."""
 import numpy as np
 import pytest
 
@@ -10,15 +10,19 @@ from pisph.stability import growing_modes, step_jacobian, still_surface_modes, s
 DX = 0.005
 
 
-FLUME_SCHEME_H = 1.25  # h / dx at which the flume's scheme keeps a still surface still (README, known limits)
+FLUME_SCHEME_H = 1.25  # h / dx at which the density-invariant flume scheme keeps a still surface still
+# solitary_flat's solver block before 2026-12-13: the paper's density-invariant source (Eq. 10) and
+# Laplacian (Eq. 20) with the flume's filtered positions, projected update and shifting
+DENSITY_INVARIANT = {"solver.ppe_source": "density_invariant", "solver.laplacian": "standard"}
 
 
-def _modes(**overrides):
+def _modes(overrides=DENSITY_INVARIANT, **more):
     """Still water under solitary_flat's solver block and shifting (filtered PPE positions, projected
-    update), at h = FLUME_SCHEME_H dx unless overridden."""
+    update), with `overrides` (the density-invariant scheme unless given), at h = FLUME_SCHEME_H dx
+    unless overridden."""
     flume = pisph.load_case("solitary_flat").to_dict()
     scene = pisph.load_case("still_water", **{"dx": DX, "h_factor": FLUME_SCHEME_H, "solver": flume["solver"],
-                                              "shifting": flume["shifting"], **overrides})
+                                              "shifting": flume["shifting"], **overrides, **more})
     return still_surface_modes(scene)[0]
 
 
@@ -36,7 +40,7 @@ def test_second_layer_mode_grows_with_the_wider_cubic_spline():
 
 
 @pytest.mark.parametrize("courant", [0.1, 0.2])
-def test_no_surface_mode_grows_at_the_flume_kernel_width(courant):
+def test_no_surface_mode_grows_at_the_narrower_kernel_with_the_density_invariant_scheme(courant):
     # h = 1.25 dx: no mode with 30 % or more in the top two layers grows by 1e-3 per step, at the flume's
     # courant number (dt is then the viscous bound, 4.9 ms) and at half of it (smaller steps made the
     # mode grow faster at h = 1.3). Measured over all 800 modes: 5e-5 and 2e-4; the largest modes live
@@ -44,6 +48,24 @@ def test_no_surface_mode_grows_at_the_flume_kernel_width(courant):
     # 1.0035 at 0.2, is the creep spread over alternating layers, 13 % in the top two); h = 1.29:
     # 0.0096 and 0.0136. Bound 1e-3: 5 times the measured value at 0.1.
     assert surface_growth(_modes(courant=courant)) < 1e-3
+
+
+@pytest.mark.parametrize("courant", [0.1, 0.2])
+def test_no_surface_mode_grows_with_the_flume_scheme_at_the_papers_kernel_width(courant):
+    # solitary_flat's solver block as it is (divergence-free source, corrected Laplacian) at h = 1.3 dx:
+    # measured surface growth 6.8e-4 (courant 0.2) and 7.8e-4 (0.1) per step (largest modes 1.0001,
+    # monotone, below the top two layers). Bound 2e-3: 2.6 times the measured value, 6 times below the
+    # density-invariant scheme's creep at this width (1.28 %, above).
+    assert surface_growth(_modes({}, h_factor=1.3, courant=courant)) < 2e-3
+
+
+@pytest.mark.parametrize("half", [{"solver.laplacian": "standard"}, {"solver.ppe_source": "density_invariant"}],
+                         ids=["divergence_free_with_eq20", "density_invariant_corrected"])
+def test_it_takes_both_the_source_and_the_laplacian(half):
+    # Either change alone leaves a growing surface mode at h = 1.3 dx (measured 1.56 % per step,
+    # oscillating, for the divergence-free source with Eq. 20; 1.82 %, monotone, for the density-invariant
+    # source with the corrected Laplacian). Bound 0.5 %: 3 times below both.
+    assert surface_growth(_modes(half, h_factor=1.3)) > 5e-3
 
 
 def test_the_papers_time_scheme_grows_a_surface_mode_at_any_of_these_widths():

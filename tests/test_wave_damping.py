@@ -86,6 +86,14 @@ def test_positions_and_relaxation_options_are_checked():
         pisph.load_case("still_water", **{"solver.density_relaxation": 0.5, "solver.ppe_source": "divergence_free"})
 
 
+# solitary_flat's solver block before 2026-12-13: the paper's density-invariant source and Eq. (20) with the
+# flume's filtered positions and projected update. The tests below that name it measured that scheme.
+DENSITY_INVARIANT = {"solver.ppe_source": "density_invariant", "solver.laplacian": "standard"}
+
+
+STILL = 1e-3  # m/s: 0.1 % of sqrt(g d), an order above what the still cases reach (measured below)
+
+
 def _still_water_1m(kick: float = 0.0, **overrides) -> float:
     """`_still_speed` after 5 s at dx = d/20 with side walls and the solver block of `solitary_flat`
     (filtered PPE positions, projected update, shifting; courant 0.2), at h = 1.25 dx unless overridden."""
@@ -94,28 +102,36 @@ def _still_water_1m(kick: float = 0.0, **overrides) -> float:
                          "h_factor": 1.25, **overrides}, kick)
 
 
-# Measured (1 rank, 2026-12-12), largest speed at 5 s: the cubic spline at h = 1.25 dx with side
+def test_walled_still_water_stays_still_with_the_flume_scheme_at_the_wider_kernel():
+    # The case's scheme (divergence-free source, corrected Laplacian) at its h = 1.3 dx: no surface mode
+    # (tests/test_stability.py); measured largest speed at 5 s: 1.5e-5 m/s (1.1e-5 at h = 1.25 dx), against
+    # 0.023 m/s with the density-invariant scheme below. Bound STILL, 67 times the measured value: the
+    # test tells still from the creep, not one small speed from another.
+    assert _still_water_1m(h_factor=1.3) < STILL
+
+
+# Measured with DENSITY_INVARIANT (1 rank, 2026-12-12), largest speed at 5 s: the cubic spline at h = 1.25 dx with side
 # walls 8.6e-6 m/s (5.6e-6 at 7 s); at h = 1.3 dx 0.023 m/s (0.19 at 7 s): the second-layer mode of
 # tests/test_stability.py, seeded by the walls (kicked, a periodic tank grows it too: below). With a lid
 # (no free surface) < 1e-6; Wendland C2 h = 1.3 dx < 1e-4; h = 1.5 dx 0.077. The bound: 0.1 % of
 # sqrt(g d), an order above what the still cases reach.
-STILL = 1e-3
 
 
-def test_walled_shallow_still_water_stays_still_with_the_flume_solver():
-    assert _still_water_1m() < STILL
+def test_walled_shallow_still_water_stays_still_with_the_density_invariant_flume_solver():
+    assert _still_water_1m(**DENSITY_INVARIANT) < STILL
 
 
-def test_walled_still_water_grows_the_surface_mode_at_the_wider_kernel():
+def test_walled_still_water_grows_the_surface_mode_at_the_wider_kernel_with_the_density_invariant_source():
     # The paper-like h = 1.3 dx: 0.023 m/s at 5 s (above); the bound, 10 STILL, is 2.3 times below it.
-    assert _still_water_1m(h_factor=1.3) > 10 * STILL
+    assert _still_water_1m(h_factor=1.3, **DENSITY_INVARIANT) > 10 * STILL
 
 
 @pytest.mark.parametrize("overrides", [{"tank.lid": True, "tank.height": DEPTH, "h_factor": 1.3},
                                        {"kernel": "wendland_c2", "h_factor": 1.3}], ids=["lid", "wendland"])
 def test_walled_still_water_stays_still_without_surface_or_with_the_narrower_kernel(overrides):
-    # at h = 1.3 dx: no free surface (a closed channel: measured 1e-16 J/m at 5 s), or Wendland (< 1e-4 m/s)
-    assert _still_water_1m(**overrides) < STILL
+    # density-invariant, at h = 1.3 dx: no free surface (a closed channel: measured 1e-16 J/m at 5 s), or
+    # Wendland (< 1e-4 m/s)
+    assert _still_water_1m(**overrides, **DENSITY_INVARIANT) < STILL
 
 
 def test_under_relaxed_density_source_keeps_a_kicked_surface_still():
@@ -124,6 +140,6 @@ def test_under_relaxed_density_source_keeps_a_kicked_surface_still():
     # at 5 s); with 0.5 the kick stays at its size (4.5e-4). Bounds: STILL, 2.2 times the relaxed run,
     # and 10 STILL, 4 times below the unrelaxed one. (The relaxation halves the mode's growth per step,
     # tests/test_stability.py; at courant 0.1 it is not enough.)
-    periodic = {"tank.periodic": True, "h_factor": 1.3}
+    periodic = {"tank.periodic": True, "h_factor": 1.3, **DENSITY_INVARIANT}
     assert _still_water_1m(5e-5, **periodic, **{"solver.density_relaxation": 0.5}) < STILL
     assert _still_water_1m(5e-5, **periodic) > 10 * STILL
