@@ -162,8 +162,8 @@ def _arrived(measured: dict) -> None:
 
 @pytest.mark.slow
 def test_reflection_measurement_sees_a_wall(reference_flume):
-    # the method itself: a bare end wall sends back nearly all of the wave (measured, smoothed: 97.0 %
-    # at 15 d, 100.2 % at 20 d)
+    # the method itself: a bare end wall sends back nearly all of the wave (measured, smoothed: 100.9 %
+    # at 15 d, 100.3 % at 20 d)
     measured = _reflection(reference_flume, {"damping": None})
     _arrived(measured)
     for _, incident, reflected, _ in measured.values():
@@ -171,33 +171,31 @@ def test_reflection_measurement_sees_a_wall(reference_flume):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured, smoothed: 5.6 % at 15 d, 5.8 % at 20 d (15.5 "
-                   "and 7.2 % unsmoothed): the particle-scale noise behind the wave (the free-surface mode of "
-                   "tests/test_wave_damping.py) decorrelates between two runs that differ only in ksp_rtol")
 def test_two_equivalent_runs_agree_behind_the_wave(reference_flume):
     # A reflection of 5 % can be read only if two equivalent runs differ by well under that: 2 % of A.
+    # Measured (smoothed): below 0.05 % of A at 15 and 20 d (the runs differ by 3.5e-6 m in the positions
+    # after 1 s, and that difference no longer grows behind the wave). With the density-invariant source
+    # and Eq. (20) it was 5.6 / 5.8 %: the noise the stopped piston left in the water grew and decorrelated.
     for gauge in GAUGES_X:  # the reference run measured against itself: no reflection, only the noise
         _, incident, _, noise = _measure(reference_flume, reference_flume[0], gauge)
         assert noise < 0.02 * incident
 
 
-ABSORBER_MEASURED = ("measured (smoothed difference from the 8 m flume, dx = d/10): 17.5 % at 15 d, 19.3 % at 20 d "
-                     "(24.0 / 29.4 % unsmoothed), with a noise of 5.6-5.8 % between equivalent runs: a long-wave "
-                     "trough of ~8 %, then short waves and surface disorder behind what came back")
-
-
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=ABSORBER_MEASURED)
 def test_absorbing_end_wall_takes_the_wave(reference_flume):
+    # Measured (smoothed difference from the 8 m flume): 1.9 % at 15 d, 2.4 % at 20 d. With the
+    # density-invariant source and Eq. (20): 18.5 / 20.9 %, most of it the +-5 mm the disordered water in
+    # front of the moved wall kept oscillating by after the wave, which the wall followed.
     measured = _reflection(reference_flume, {"damping": None, "absorber": {"room": 0.5}})
     _arrived(measured)
     assert all(reflected < 0.05 * incident for _, incident, reflected, _ in measured.values())
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured, smoothed: 32.7 % at 15 d, 33.1 % at 20 d "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured, smoothed: 24.8 % at 15 d, 25.1 % at 20 d "
                    "(2 m smooth zone from x = 2 m; its entrance reflects too); the zone holds back the wave's mass, "
-                   "which drains back as a long wave")
+                   "which drains back as a long wave: a velocity damping cannot pass on the volume a solitary wave "
+                   "carries. The absorbing end wall does (above)")
 def test_damping_zone_reflects_less_than_5_percent(reference_flume):
     measured = _reflection(reference_flume, {"damping.length": 2.0})
     _arrived(measured)
