@@ -2,8 +2,8 @@
 
 The issue's criteria, measured at the column gauges 5 and 25 depths from the piston's start:
 crest height at 5 d within 3 % of A; crest speed between them within 2 % of sqrt(g (d + A));
-crest height at 25 d within 5 % of the one at 5 d. Met at A/d = 0.2; at 0.45 the height criteria
-are marked xfail with the measured values. Slow: about 1-4 minutes per run, one run per A/d and
+crest height at 25 d within 5 % of the one at 5 d. Met at A/d = 0.2; at 0.45 the crest at 5 d is
+4.2 % above A (marked xfail with the measured value); speed and height over 20 d are met. Slow: about 1-4 minutes per run, one run per A/d and
 piston trajectory (the paper's Boussinesq one; Rayleigh's at 0.45).
 """
 import math
@@ -46,16 +46,17 @@ def solitary(tmp_path_factory):
     return run
 
 
-# Measured with the case's settings (ppe_positions = "filtered", projected update, shifting; 1 rank):
-# A/d = 0.2: crest at 5 d 1.009 A, speed 0.990 sqrt(g (d + A)), decay over 20 d 1.8 %;
-# A/d = 0.45: 1.033 A, 0.992, 10.0 %. At 0.45 the crest envelope is 1.03 A up to 10 d, falls to
-# 0.95 A by 15 d and then loses only 2.4 % over the next 15 d: the first-order wave the piston makes
-# is still adjusting between the gauges (and spray at its crest makes the 5 d value noisy).
-AT_045 = "A/d = 0.45: crest 1.033 A at 5 d and 10 % lower at 25 d (measured); the first-order wave adjusts over 5-15 d"
+# Measured with the case's settings (divergence-free source, corrected Laplacian, filtered PPE positions,
+# projected update, shifting; 1 rank, 2026-12-13): A/d = 0.2: crest at 5 d 1.011 A, speed 0.992
+# sqrt(g (d + A)), 1.6 % lower at 25 d; A/d = 0.45: 1.042 A, 1.001, 0.6 % higher at 25 d (the gauges read
+# 1.042 / 1.058 / 1.055 / 1.045 / 1.049 A from 5 to 25 d). With the paper's density-invariant source and
+# Eq. (20): 1.009 A, 0.990, 1.8 %; and 1.033 A, 0.992, 10 % lower (the noise behind the wave fed on it).
+AT_045 = ("A/d = 0.45: crest 1.042 A at 5 d (measured; 1.038 A at d/25), 1.045-1.058 A from 10 to 25 d: the "
+          "first-order wave the piston makes is higher than A")
 
 
 @pytest.mark.slow
-# not strict: 1.033 A is within 0.3 % of the bound, and spray at the crest moves it by that much
+# not strict: the bound is missed by 1.2 % of A
 @pytest.mark.parametrize("ratio", [0.2, pytest.param(0.45, marks=pytest.mark.xfail(strict=False, raises=AssertionError,
                                                                                      reason=AT_045))])
 def test_crest_height_at_5_depths(ratio, solitary):
@@ -72,8 +73,7 @@ def test_crest_speed(ratio, solitary):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("ratio", [0.2, pytest.param(0.45, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
-                                                                                     reason=AT_045))])
+@pytest.mark.parametrize("ratio", [0.2, 0.45])
 def test_crest_keeps_its_height_over_20_depths(ratio, solitary):
     _, (h5, _), (h25, _) = solitary(ratio)
     assert h25 == pytest.approx(h5, rel=0.05)

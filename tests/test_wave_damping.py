@@ -31,8 +31,9 @@ def _decay(positions: str) -> tuple[float, float]:
 
 
 def test_filtered_positions_keep_the_wave_the_papers_damp_it():
-    # measured (1 rank, A/d = 0.2, courant 0.2): filtered: crest 1.003 A at 5 d, decay 2.9 % over
-    # 20 d; predicted: 0.964 A, decay 12.2 %. The 5 % bound holds for "filtered" with room
+    # measured (1 rank, A/d = 0.2, courant 0.2, the case's divergence-free source and corrected
+    # Laplacian): filtered: crest 1.008 A at 5 d, decay 0.3 % over 20 d; predicted: 0.967 A, decay
+    # 9.9 % (with the density-invariant source: 1.003 A, 2.9 %; 0.964 A, 12.2 %). The 5 % bound holds for "filtered" with room
     # (the physical laminar decay, Keulegan, is 1.4 % here); "predicted" must lose at least twice
     # as much, or the mechanism the option is built on is not there.
     height, decay = _decay("filtered")
