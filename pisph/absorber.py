@@ -54,7 +54,7 @@ class AbsorbingWall:
         while len(self.readings) > 2 and self.readings[1][0] <= time - lag:
             self.readings.pop(0)  # keep one reading at or before time - lag
         times, values = zip(*self.readings)
-        eta = float(np.interp(time - lag, times, values))  # before the first reading: the first (still water)
+        eta = float(np.interp(time - lag, times, values))  # within delta / c of the start: the first reading
         self.elevation = eta
         depth = max(self.depth + eta, 1e-3 * self.depth)
         self.velocity = math.sqrt(self.gravity * depth) * eta / depth

@@ -20,9 +20,10 @@ With `solver.laplacian = "corrected"` (moment_floor >= 0) every pair coefficient
     k_ab + V_b m_a . L_a grad_a W_ab,   m_a = sum_b k_ab r_ab,
 
 L_a the renormalisation of the corrected pressure gradient (`operators.pressure_gradient_corrected`,
-its eigenvalues floored at moment_floor). The row is then sum_b k_ab (P_a - P_b) - m_a . G_a(P),
-G_a the corrected gradient, which vanishes for a linear pressure on any particle arrangement:
-Eq. (20) does not (its error is k_ab r_ab . grad P, first order in the disorder). Under gravity
+its eigenvalues floored at moment_floor). The row is then sum_b k_ab (P_a - P_b) - rho_a m_a . G_a(P),
+G_a the corrected gradient, which vanishes for a linear pressure on any particle arrangement where
+L_a is the plain inverse (no eigenvalue below the floor: 0.4 keeps a 0.2 dx-jittered interior exact;
+a floor of 1.0 leaves 5-8 % of Eq. (20)'s error there). Eq. (20) does not (its error is k_ab r_ab . grad P, first order in the disorder). Under gravity
 that error is what made disordered still water unstable: a particle displaced upwards was given
 its neighbours' mean pressure, higher than the hydrostatic one at its new height, and the
 gradient pushed it further (measured with `pisph.stability` on a jittered periodic tank,
@@ -134,12 +135,12 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
                     continue
                 rab = rho[a] + rho[b]
                 coef = -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
+                scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
                 if moment_floor >= 0.0:
                     gx = dw * rx / dist
                     gz = dw * rz / dist
                     coef += mass[b] / rho[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
                 vals[start] += coef
-                scale += coef
                 if sweep == 0:
                     if not free_surface[b]:
                         cols[pos] = row_of[b]

@@ -151,6 +151,9 @@ class Solver:
                              f"'projected' (with the trapezoid update every wave grows)")
         _one_of(self.pressure_gradient, PRESSURE_GRADIENTS, "solver.pressure_gradient")
         _one_of(self.laplacian, LAPLACIANS, "solver.laplacian")
+        if self.laplacian == "corrected" and self.pressure_gradient != "corrected":
+            raise SceneError("solver.laplacian = 'corrected' needs solver.pressure_gradient = 'corrected' (its "
+                             "correction is that gradient's renormalisation)")
         _in_range(self.gradient_eigenvalue_floor, 0.1, 1.0, "solver.gradient_eigenvalue_floor")
         _in_range(self.free_surface_ratio, 0.5, 1.0, "solver.free_surface_ratio", open_low=True)
         _in_range(self.ksp_rtol, 0.0, 1.0e-2, "solver.ksp_rtol", open_low=True)

@@ -43,9 +43,10 @@ def test_disordered_still_water_settles_with_the_flume_scheme():
 
 
 def test_disordered_still_water_boils_with_the_papers_source_and_laplacian():
-    # The same tank with the density-invariant source (Eq. 10) and Eq. (20): the speeds fall to 5e-3 m/s
-    # by 2 s, then grow at the surface and the walls to 0.064 m/s at 6 s (measured; 0.1 m/s at h = 1.25 dx,
-    # and the divergence-free source with Eq. (20) reaches 0.5 m/s). The mechanism: Eq. (20) is not exact
-    # for the hydrostatic pressure on disordered particles (tests/test_operators.py). Bound 2e-2 m/s,
-    # 3 times below the measured value.
+    # The same tank with the paper's pair, the density-invariant source (Eq. 10) and Eq. (20): the speeds
+    # fall to 5e-3 m/s by 2 s, then grow at the surface and the walls to 0.064 m/s at 6 s (measured; 0.1 m/s
+    # at h = 1.25 dx; the divergence-free source with Eq. (20) reached 0.5 m/s in /tmp runs, the
+    # density-invariant one with the corrected Laplacian grows a surface mode, tests/test_stability.py).
+    # Eq. (20) is not exact for the hydrostatic pressure on disordered particles (tests/test_operators.py).
+    # Bound 2e-2 m/s, 3 times below the measured value.
     assert _largest_speed(**{"solver.ppe_source": "density_invariant", "solver.laplacian": "standard"}) > 2e-2

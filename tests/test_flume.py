@@ -240,11 +240,10 @@ def test_absorbing_wall_moves_with_the_wave_at_the_wall_not_at_its_gauge(monkeyp
         u = wall.measure(None, 0, t["now"])
         at_wall = eta(wall.start, t["now"])
         expected = math.sqrt(g * (d + at_wall)) * at_wall / (d + at_wall)
-        errors.append(u - expected)
-        wall.position = 0.0  # keep the wall (and its gauge) where the wave is known
+        errors.append(u - expected)  # (measure() does not move the wall: its gauge stays put)
     peak = math.sqrt(g * (d + amplitude)) * amplitude / (d + amplitude)
-    # what is left: the local celerity sqrt(g (d + eta)) that sets the delay instead of the wave's c
-    # (the delay is 4 % short at the crest: 0.0015 s of 0.037 s) and the linear interpolation between
-    # readings 0.004 s apart; 2 % of the peak velocity bounds both. Without the delay the wall runs
-    # ahead by delta / c = 0.037 s: an error of 0.77 k delta = 12 % of the peak.
+    # what is left (measured 0.6 % of the peak): the local celerity sqrt(g (d + eta)) that sets the delay
+    # instead of the wave's c (exact at the crest, up to 9.5 % too long where eta -> 0) and the linear
+    # interpolation between readings 0.004 s apart; 2 % of the peak velocity bounds both. Without the
+    # delay the wall runs ahead by delta / c = 0.037 s: an error of 0.77 k delta (measured 11.5 %).
     assert max(abs(e) for e in errors) < 0.02 * peak

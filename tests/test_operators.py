@@ -116,7 +116,7 @@ def test_corrected_laplacian_is_exact_for_a_linear_pressure_on_disordered_partic
     x, z, h, nl, mass, kind, interior = _setup(kernel)
     quadratic = x ** 2 + 2 * z ** 2
     a, b = (csr_matvec(*_rows(x, z, h, nl, mass, kind, kernel, f)[:3], quadratic) for f in (-1.0, 0.4))
-    assert np.allclose(a[interior], b[interior], rtol=1e-9)
+    assert np.allclose(a[interior], b[interior], rtol=1e-9, atol=0.0)
 
 
 def test_divergence_of_linear_velocity():

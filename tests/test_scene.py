@@ -28,6 +28,8 @@ def _data(**changes):
     ({"fluid": []}, "fluid: a scene needs at least one fluid block"),
     ({"solver": {"ppe_source": "magic"}}, "solver.ppe_source: must be one of"),
     ({"solver": {"ksp_rtol": 0.5}}, "solver.ksp_rtol: must be in"),
+    ({"solver": {"laplacian": "exact"}}, "solver.laplacian: must be one of"),
+    ({"solver": {"laplacian": "corrected", "pressure_gradient": "symmetric"}}, "solver.laplacian = 'corrected' needs"),
     ({"solver": {"ksp_max_it": 2.5}}, "solver.ksp_max_it: must be an integer"),
     ({"shifting": {"enabled": "yes"}}, "shifting.enabled: must be true or false"),
     ({"t_end": "long"}, "t_end: must be a number"),

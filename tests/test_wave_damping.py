@@ -38,9 +38,9 @@ def test_filtered_positions_keep_the_wave_the_papers_damp_it():
     # as much, or the mechanism the option is built on is not there.
     height, decay = _decay("filtered")
     assert height == pytest.approx(1.0, abs=0.03)
-    assert decay < 0.05
+    assert abs(decay) < 0.05  # neither lost nor gained
     _, decay_paper = _decay("predicted")
-    assert decay_paper > 2 * decay
+    assert decay_paper > max(2 * abs(decay), 0.05)  # 5 %: half the measured 9.9 %
 
 
 def _still_speed(overrides: dict, kick: float = 0.0) -> float:
