@@ -48,6 +48,19 @@ from .operators import _floored_inverse
 from .particles import FLUID
 
 
+@njit(cache=True, inline="always")
+def _pair(x, z, mass, rho, a, b, h, kernel, eta2):
+    """(rx, rz, r, dW/dr, k_ab) of the pair (a, b), r = r_a - r_b; k_ab of Eq. (20), 0 outside the support."""
+    rx = x[a] - x[b]
+    rz = z[a] - z[b]
+    dist = math.sqrt(rx * rx + rz * rz)
+    dw = kernel_derivative(dist, h, kernel)
+    if dw == 0.0:
+        return rx, rz, dist, dw, 0.0
+    rab = rho[a] + rho[b]
+    return rx, rz, dist, dw, -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
+
+
 @njit(cache=True)
 def _add(cols, vals, start, pos, col, value):
     for q in range(start, pos):
@@ -105,14 +118,9 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
             m11 = m12 = m22 = 0.0
             for k in range(offsets[a], offsets[a + 1]):
                 b = indices[k]
-                rx = x[a] - x[b]
-                rz = z[a] - z[b]
-                dist = math.sqrt(rx * rx + rz * rz)
-                dw = kernel_derivative(dist, h, kernel)
+                rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
                 if dw == 0.0:
                     continue
-                rab = rho[a] + rho[b]
-                coef = -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
                 mx += coef * rx
                 mz += coef * rz
                 f = mass[b] / rho[b] * dw / dist
@@ -127,14 +135,9 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
                 b = indices[k]
                 if (kind[b] == FLUID) != (sweep == 0):
                     continue
-                rx = x[a] - x[b]
-                rz = z[a] - z[b]
-                dist = math.sqrt(rx * rx + rz * rz)
-                dw = kernel_derivative(dist, h, kernel)
+                rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
                 if dw == 0.0:
                     continue
-                rab = rho[a] + rho[b]
-                coef = -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
                 scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
                 if moment_floor >= 0.0:
                     gx = dw * rx / dist
