@@ -15,9 +15,8 @@ the reflected crest's passage): the trough sent back fell from 1.9 / 2.2 mm to 1
 corrected Laplacian): 1.9 / 2.4 % of the incident height. With the paper's density-invariant
 source and Eq. (20) it was 18-21 %: the water the wall had displaced stayed disordered and
 oscillated by +-5 mm, which the wall followed (a low-pass filter on the reading did not help).
-The wall moves by u dt
-each step, forwards or back, within [L, L + room]; running out of room ends the run with a
-message naming `absorber.room`.
+The wall moves by u dt each step, forwards or back, within [L, L + room]; running out of room
+ends the run with a message naming `absorber.room`.
 """
 from __future__ import annotations
 

@@ -8,6 +8,7 @@ import numpy as np
 
 import pisph
 from pisph.particles import FLUID
+from conftest import DENSITY_INVARIANT
 
 DEPTH = 0.1
 JITTER = 0.05  # of dx
@@ -49,4 +50,4 @@ def test_disordered_still_water_boils_with_the_papers_source_and_laplacian():
     # density-invariant one with the corrected Laplacian grows a surface mode, tests/test_stability.py).
     # Eq. (20) is not exact for the hydrostatic pressure on disordered particles (tests/test_operators.py).
     # Bound 2e-2 m/s, 3 times below the measured value.
-    assert _largest_speed(**{"solver.ppe_source": "density_invariant", "solver.laplacian": "standard"}) > 2e-2
+    assert _largest_speed(**DENSITY_INVARIANT) > 2e-2

@@ -6,14 +6,12 @@ import pytest
 
 import pisph
 from pisph.stability import growing_modes, step_jacobian, still_surface_modes, surface_growth
+from conftest import DENSITY_INVARIANT
 
 DX = 0.005
 
 
 FLUME_SCHEME_H = 1.25  # h / dx at which the density-invariant flume scheme keeps a still surface still
-# solitary_flat's solver block before 2026-12-13: the paper's density-invariant source (Eq. 10) and
-# Laplacian (Eq. 20) with the flume's filtered positions, projected update and shifting
-DENSITY_INVARIANT = {"solver.ppe_source": "density_invariant", "solver.laplacian": "standard"}
 
 
 def _modes(overrides=DENSITY_INVARIANT, **more):

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import pisph
+from conftest import DENSITY_INVARIANT
 from waves import crest
 
 DEPTH = 0.1
@@ -87,9 +88,6 @@ def test_positions_and_relaxation_options_are_checked():
         pisph.load_case("still_water", **{"solver.density_relaxation": 0.5, "solver.ppe_source": "divergence_free"})
 
 
-# solitary_flat's solver block before 2026-12-13: the paper's density-invariant source and Eq. (20) with the
-# flume's filtered positions and projected update. The tests below that name it measured that scheme.
-DENSITY_INVARIANT = {"solver.ppe_source": "density_invariant", "solver.laplacian": "standard"}
 
 
 STILL = 1e-3  # m/s: 0.1 % of sqrt(g d), an order above what the still cases reach (measured below)
