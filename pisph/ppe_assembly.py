@@ -73,6 +73,109 @@ def _add(cols, vals, start, pos, col, value):
     return pos + 1
 
 
+@njit(cache=True, inline="always")
+def _row(a, offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant, source, h,
+         kernel, moment_floor, cols, vals, start):
+    """Row of particle a written at cols/vals[start:], sorted by column; (end, right-hand side)."""
+    eta2 = (0.1 * h) ** 2
+    pos = start
+    cols[pos] = row_of[a]
+    vals[pos] = 1.0 if free_surface[a] else 0.0
+    pos += 1
+    if free_surface[a]:
+        return pos, 0.0
+    rhs_a = -source[a]
+    scale = 0.0
+    # moment_floor >= 0: the Laplacian made exact for a linear pressure (first-moment correction):
+    # k_ab -> k_ab + V_b m_a . L_a grad_a W_ab, m_a = sum_b k_ab r_ab, L_a the renormalisation of the
+    # corrected gradient (its eigenvalues floored at moment_floor).
+    mx = mz = 0.0
+    l11 = l12 = l22 = 0.0
+    if moment_floor >= 0.0:
+        m11 = m12 = m22 = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
+            if dw == 0.0:
+                continue
+            mx += coef * rx
+            mz += coef * rz
+            f = mass[b] / rho[b] * dw / dist
+            m11 -= f * rx * rx
+            m12 -= f * rx * rz
+            m22 -= f * rz * rz
+        l11, l12, l22 = _floored_inverse(m11, m12, m22, moment_floor)
+    # Fluid neighbours first, each appended once; then the solid ones, whose pressure
+    # spreads over fluid columns that may already be in the row, so they are merged.
+    for sweep in range(2):
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if (kind[b] == FLUID) != (sweep == 0):
+                continue
+            rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
+            if dw == 0.0:
+                continue
+            scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
+            if moment_floor >= 0.0:
+                gx = dw * rx / dist
+                gz = dw * rz / dist
+                coef += mass[b] / rho[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
+            vals[start] += coef
+            if sweep == 0:
+                if not free_surface[b]:
+                    cols[pos] = row_of[b]
+                    vals[pos] = -coef
+                    pos += 1
+                continue
+            if weight_sum[b] == 0.0:
+                continue
+            rhs_a += coef * wall_constant[b]
+            for q in range(offsets[b], offsets[b + 1]):
+                f = indices[q]
+                if kind[f] != FLUID or free_surface[f]:
+                    continue
+                d = math.sqrt((x[b] - x[f]) ** 2 + (z[b] - z[f]) ** 2)
+                wv = kernel_value(d, h, kernel)
+                if wv > 0.0:
+                    pos = _add(cols, vals, start, pos, row_of[f], -coef * wv / weight_sum[b])
+    if vals[start] <= 1e-6 * scale:
+        # Only walls around (a droplet in a corner): the wall pressure follows this particle's
+        # own, so its row has lost its diagonal. It is spray: P = 0, like a surface particle.
+        vals[start] = 1.0
+        pos = start + 1
+        rhs_a = 0.0
+    for q in range(start + 1, pos):  # insertion sort of the row by column
+        c = cols[q]
+        v = vals[q]
+        s = q - 1
+        while s >= start and cols[s] > c:
+            cols[s + 1] = cols[s]
+            vals[s + 1] = vals[s]
+            s -= 1
+        cols[s + 1] = c
+        vals[s + 1] = v
+    return pos, rhs_a
+
+
+@njit(cache=True)
+def _row_bound(offsets, indices, kind, unknown_particles):
+    """(total, longest): entries of all rows before merging, and of the longest row (the work arrays'
+    sizes: a solid neighbour may bring all its own neighbours into the row)."""
+    total = 0
+    longest = 0
+    for r in range(unknown_particles.shape[0]):
+        a = unknown_particles[r]
+        row = 1
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            row += 1
+            if kind[b] != FLUID:
+                row += offsets[b + 1] - offsets[b]
+        total += row
+        longest = max(longest, row)
+    return total, longest
+
+
 @njit(cache=True)
 def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
                  source, unknown_particles, h, kernel, moment_floor=-1.0):
@@ -84,100 +187,56 @@ def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, 
     (P_s = sum_f W_sf P_f / weight_sum[s] + wall_constant[s]); weight_sum 0 means P_s = 0.
     """
     n_rows = unknown_particles.shape[0]
-    eta2 = (0.1 * h) ** 2
-    bound = 0
-    for r in range(n_rows):
-        a = unknown_particles[r]
-        bound += 1
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            bound += 1
-            if kind[b] != FLUID:
-                bound += offsets[b + 1] - offsets[b]
+    bound, _ = _row_bound(offsets, indices, kind, unknown_particles)
     cols = np.empty(bound, np.int64)
     vals = np.empty(bound)
     rhs = np.zeros(n_rows)
     indptr = np.zeros(n_rows + 1, np.int64)
     pos = 0
     for r in range(n_rows):
-        a = unknown_particles[r]
-        start = pos
-        cols[pos] = row_of[a]
-        vals[pos] = 1.0 if free_surface[a] else 0.0
-        pos += 1
-        if free_surface[a]:
-            indptr[r + 1] = pos
-            continue
-        rhs_a = -source[a]
-        scale = 0.0
-        # moment_floor >= 0: the Laplacian made exact for a linear pressure (first-moment correction):
-        # k_ab -> k_ab + V_b m_a . L_a grad_a W_ab, m_a = sum_b k_ab r_ab, L_a the renormalisation of the
-        # corrected gradient (its eigenvalues floored at moment_floor).
-        mx = mz = 0.0
-        l11 = l12 = l22 = 0.0
-        if moment_floor >= 0.0:
-            m11 = m12 = m22 = 0.0
-            for k in range(offsets[a], offsets[a + 1]):
-                b = indices[k]
-                rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
-                if dw == 0.0:
-                    continue
-                mx += coef * rx
-                mz += coef * rz
-                f = mass[b] / rho[b] * dw / dist
-                m11 -= f * rx * rx
-                m12 -= f * rx * rz
-                m22 -= f * rz * rz
-            l11, l12, l22 = _floored_inverse(m11, m12, m22, moment_floor)
-        # Fluid neighbours first, each appended once; then the solid ones, whose pressure
-        # spreads over fluid columns that may already be in the row, so they are merged.
-        for sweep in range(2):
-            for k in range(offsets[a], offsets[a + 1]):
-                b = indices[k]
-                if (kind[b] == FLUID) != (sweep == 0):
-                    continue
-                rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
-                if dw == 0.0:
-                    continue
-                scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
-                if moment_floor >= 0.0:
-                    gx = dw * rx / dist
-                    gz = dw * rz / dist
-                    coef += mass[b] / rho[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
-                vals[start] += coef
-                if sweep == 0:
-                    if not free_surface[b]:
-                        cols[pos] = row_of[b]
-                        vals[pos] = -coef
-                        pos += 1
-                    continue
-                if weight_sum[b] == 0.0:
-                    continue
-                rhs_a += coef * wall_constant[b]
-                for q in range(offsets[b], offsets[b + 1]):
-                    f = indices[q]
-                    if kind[f] != FLUID or free_surface[f]:
-                        continue
-                    d = math.sqrt((x[b] - x[f]) ** 2 + (z[b] - z[f]) ** 2)
-                    wv = kernel_value(d, h, kernel)
-                    if wv > 0.0:
-                        pos = _add(cols, vals, start, pos, row_of[f], -coef * wv / weight_sum[b])
-        if vals[start] <= 1e-6 * scale:
-            # Only walls around (a droplet in a corner): the wall pressure follows this particle's
-            # own, so its row has lost its diagonal. It is spray: P = 0, like a surface particle.
-            vals[start] = 1.0
-            pos = start + 1
-            rhs_a = 0.0
-        rhs[r] = rhs_a
-        for q in range(start + 1, pos):  # insertion sort of the row by column
-            c = cols[q]
-            v = vals[q]
-            s = q - 1
-            while s >= start and cols[s] > c:
-                cols[s + 1] = cols[s]
-                vals[s + 1] = vals[s]
-                s -= 1
-            cols[s + 1] = c
-            vals[s + 1] = v
+        pos, rhs[r] = _row(unknown_particles[r], offsets, indices, x, z, mass, rho, kind, free_surface, row_of,
+                           weight_sum, wall_constant, source, h, kernel, moment_floor, cols, vals, pos)
         indptr[r + 1] = pos
     return indptr, cols[:pos], vals[:pos], rhs  # views of the work arrays: every row is sorted
+
+
+@njit(cache=True)
+def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
+                        source, unknown_particles, h, kernel, moment_floor, first_row, index_sample):
+    """`assemble_ppe` written straight into PETSc's two blocks of this rank's rows (global rows
+    first_row ... first_row + n_rows - 1): the diagonal block, columns made local, and the
+    off-diagonal block, global columns; each (indptr, columns, values), indices in the dtype of
+    `index_sample`, rows sorted; and the right-hand side. The same rows as `assemble_ppe`, with no
+    second pass over them (on 2 ranks at 160 K particles that split cost 5-10 ms a solve)."""
+    n_rows = unknown_particles.shape[0]
+    itype = index_sample.dtype
+    bound, longest = _row_bound(offsets, indices, kind, unknown_particles)
+    row_cols = np.empty(longest, np.int64)
+    row_vals = np.empty(longest)
+    d_ptr = np.zeros(n_rows + 1, itype)
+    o_ptr = np.zeros(n_rows + 1, itype)
+    # Both sized for every entry: the pages of the part left unwritten are never touched.
+    d_col = np.empty(bound, itype)
+    d_val = np.empty(bound)
+    o_col = np.empty(bound, itype)
+    o_val = np.empty(bound)
+    rhs = np.zeros(n_rows)
+    last_row = first_row + n_rows
+    d = 0
+    o = 0
+    for r in range(n_rows):
+        end, rhs[r] = _row(unknown_particles[r], offsets, indices, x, z, mass, rho, kind, free_surface, row_of,
+                           weight_sum, wall_constant, source, h, kernel, moment_floor, row_cols, row_vals, 0)
+        for q in range(end):  # sorted: columns below first_row, then this rank's, then above
+            c = row_cols[q]
+            if first_row <= c < last_row:
+                d_col[d] = c - first_row
+                d_val[d] = row_vals[q]
+                d += 1
+            else:
+                o_col[o] = c
+                o_val[o] = row_vals[q]
+                o += 1
+        d_ptr[r + 1] = d
+        o_ptr[r + 1] = o
+    return (d_ptr, d_col[:d], d_val[:d]), (o_ptr, o_col[:o], o_val[:o]), rhs

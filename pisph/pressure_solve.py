@@ -1,7 +1,8 @@
 """The distributed pressure solve: PETSc AIJ matrix, KSP GMRES + hypre BoomerAMG.
 
-The only module that builds PETSc objects. Each rank hands over the CSR rows
-of its owned unknowns with global column indices; the matrix lives on
+The only module that builds PETSc objects. Each rank hands over the rows of
+its owned unknowns, split into PETSc's diagonal and off-diagonal blocks
+(`ppe_assembly.assemble_ppe_blocks`); the matrix lives on
 `comm` (PETSc.COMM_WORLD by default), so the same call serves one rank and
 many. Options are read from the PETSc options database after our defaults
 are put there, so a command-line option (`-ksp_monitor`, `-ksp_rtol`,
@@ -13,10 +14,12 @@ from dataclasses import dataclass
 from time import perf_counter
 
 import numpy as np
-from numba import njit
 from petsc4py import PETSc
 
 from .errors import SimulationError
+
+# PETSc's index dtype, for the numba kernels that write PETSc's arrays (numba takes dtypes from arrays).
+INDEX_SAMPLE = np.zeros(0, PETSc.IntType)
 
 # Every BoomerAMG option we rely on, set explicitly (hypre defaults change between versions).
 # HMIS coarsening + ext+i interpolation with P_max 4 is hypre's recommended set for 2-D/3-D
@@ -47,87 +50,6 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_measure_type": "local",
     "pc_hypre_boomeramg_max_coarse_size": "9",
 }
-
-
-@njit(cache=True)
-def split_rows(indptr, columns, values, lo, hi):
-    """CSR rows with global columns -> (diagonal block with columns - lo, off-diagonal block with global
-    columns), each row's columns in increasing order. `assemble_ppe` already sorts its rows, so the
-    insertion below only appends; it keeps the contract for any input."""
-    n = indptr.shape[0] - 1
-    d_ptr = np.zeros(n + 1, indptr.dtype)
-    o_ptr = np.zeros(n + 1, indptr.dtype)
-    for i in range(n):
-        inside = 0
-        for k in range(indptr[i], indptr[i + 1]):
-            if lo <= columns[k] < hi:
-                inside += 1
-        d_ptr[i + 1] = d_ptr[i] + inside
-        o_ptr[i + 1] = o_ptr[i] + (indptr[i + 1] - indptr[i] - inside)
-    d_col = np.empty(d_ptr[n], columns.dtype)
-    o_col = np.empty(o_ptr[n], columns.dtype)
-    d_val = np.empty(d_ptr[n], values.dtype)
-    o_val = np.empty(o_ptr[n], values.dtype)
-    for i in range(n):
-        d, o = d_ptr[i], o_ptr[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            c = columns[k]
-            if lo <= c < hi:
-                d = _insert(d_col, d_val, d_ptr[i], d, c - lo, values[k])
-            else:
-                o = _insert(o_col, o_val, o_ptr[i], o, c, values[k])
-    return (d_ptr, d_col, d_val), (o_ptr, o_col, o_val)
-
-
-@njit(cache=True)
-def split_sorted_rows(indptr, columns, values, lo, hi, index_sample):
-    """`split_rows` for rows already sorted by column (`assemble_ppe`), with the indices converted to
-    the dtype of `index_sample` (PETSc's): each row is three runs (below lo, inside [lo, hi), above),
-    found by bisection and copied as they are, one pass over the entries."""
-    n = indptr.shape[0] - 1
-    itype = index_sample.dtype
-    d_ptr = np.zeros(n + 1, itype)
-    o_ptr = np.zeros(n + 1, itype)
-    first = np.empty(n, np.int64)
-    last = np.empty(n, np.int64)
-    for i in range(n):
-        s, e = indptr[i], indptr[i + 1]
-        first[i] = s + np.searchsorted(columns[s:e], lo)
-        last[i] = s + np.searchsorted(columns[s:e], hi)
-        d_ptr[i + 1] = d_ptr[i] + (last[i] - first[i])
-        o_ptr[i + 1] = o_ptr[i] + (e - s) - (last[i] - first[i])
-    d_col = np.empty(d_ptr[n], itype)
-    o_col = np.empty(o_ptr[n], itype)
-    d_val = np.empty(d_ptr[n], values.dtype)
-    o_val = np.empty(o_ptr[n], values.dtype)
-    for i in range(n):
-        d, o = d_ptr[i], o_ptr[i]
-        for k in range(indptr[i], first[i]):
-            o_col[o] = columns[k]
-            o_val[o] = values[k]
-            o += 1
-        for k in range(first[i], last[i]):
-            d_col[d] = columns[k] - lo
-            d_val[d] = values[k]
-            d += 1
-        for k in range(last[i], indptr[i + 1]):
-            o_col[o] = columns[k]
-            o_val[o] = values[k]
-            o += 1
-    return (d_ptr, d_col, d_val), (o_ptr, o_col, o_val)
-
-
-@njit(cache=True, inline="always")
-def _insert(cols, vals, start, end, c, v):
-    """Put (c, v) into the sorted run cols[start:end]; returns the new end."""
-    k = end
-    while k > start and cols[k - 1] > c:
-        cols[k] = cols[k - 1]
-        vals[k] = vals[k - 1]
-        k -= 1
-    cols[k] = c
-    vals[k] = v
-    return end + 1
 
 
 SMOOTHER_OPTIONS = ("pc_hypre_boomeramg_no_CF", "pc_hypre_boomeramg_relax_type_all",
@@ -179,11 +101,15 @@ class PressureSolver:
         self._setup_iterations = 0
         self._last_iterations = 0
 
-    def solve(self, indptr: np.ndarray, columns: np.ndarray, values: np.ndarray, rhs: np.ndarray,
-              guess: np.ndarray, first_row: int = 0, rows_sorted: bool = False) -> tuple[np.ndarray, SolveStats]:
-        """Solve A p = rhs for the owned rows given in CSR form with global columns (this rank's rows
-        start at `first_row`); `guess` is the previous pressure. `rows_sorted`: every row's columns
-        are increasing (the faster split, `split_sorted_rows`)."""
+    def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray, SolveStats]:
+        """Solve A p = rhs for this rank's rows, given as PETSc's two blocks: the diagonal block (columns
+        local to this rank's rows) and the off-diagonal block (global columns), each (indptr, columns,
+        values) with indices of PETSc.IntType and every row sorted (`ppe_assembly.assemble_ppe_blocks`);
+        `guess` is the previous pressure. PETSc takes the arrays as they are
+        (MatCreateMPIAIJWithSplitArrays; on one rank MatCreateSeqAIJWithArrays, the diagonal block
+        alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
+        matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
+        40 K particles on 2 ranks; splitting global rows afterwards 5-10 ms per solve at 160 K.)"""
         n_local = rhs.shape[0]
         resized = self.matrix is None or self.matrix.getLocalSize()[0] != n_local
         if self.matrix is not None:
@@ -191,7 +117,9 @@ class PressureSolver:
                 self.ksp.reset()  # the number of unknowns changed: drop the old preconditioner
             self.matrix.destroy()
         t0 = perf_counter()
-        self.matrix = self._matrix(indptr, columns, values, n_local, first_row, rows_sorted)
+        self._arrays = (diagonal, off)
+        self.matrix = PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), comm=self.comm,
+                                                      csr=diagonal if self.comm.getSize() == 1 else self._arrays)
         matrix_seconds = perf_counter() - t0
         b = self.matrix.createVecLeft()
         b.array[:] = rhs
@@ -219,29 +147,6 @@ class PressureSolver:
         b.destroy()
         x.destroy()
         return result, stats
-
-    def _matrix(self, indptr, columns, values, n_local, first_row, rows_sorted):
-        """The AIJ matrix of the rows. On several ranks the rows are split here into the diagonal block
-        (local columns) and the rest (global columns), which PETSc takes as they are
-        (MatCreateMPIAIJWithSplitArrays); from one CSR, PETSc inserted the rows one by one, 8 ms per
-        step at 40 K particles on 2 ranks (15 % of the step; cProfile, 2026-12-12). The split arrays
-        are kept with the matrix (PETSc uses them in place and renumbers the off-diagonal columns to
-        compact local ones: never reuse them). Sorted rows are split in one pass that also converts the
-        indices."""
-        if rows_sorted and self.comm.getSize() > 1:
-            diagonal, off = split_sorted_rows(indptr, columns, values, first_row, first_row + n_local,
-                                              np.zeros(0, PETSc.IntType))
-            self._arrays = (diagonal, off)
-            return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), csr=self._arrays,
-                                                   comm=self.comm)
-        ia = indptr.astype(PETSc.IntType, copy=False)
-        ja = columns.astype(PETSc.IntType, copy=False)
-        if self.comm.getSize() == 1:
-            self._arrays = (ia, ja, values)
-        else:
-            self._arrays = split_rows(ia, ja, values, PETSc.IntType(first_row), PETSc.IntType(first_row + n_local))
-        return PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), csr=self._arrays,
-                                               comm=self.comm)
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)

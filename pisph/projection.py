@@ -46,8 +46,8 @@ from .free_surface import detect_free_surface, open_umbrella, unanchored_cluster
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, build_neighbour_list
 from .particles import FIXED, FLUID, PADDLE, Particles
-from .ppe_assembly import assemble_ppe
-from .pressure_solve import PressureSolver
+from .ppe_assembly import assemble_ppe_blocks
+from .pressure_solve import INDEX_SAMPLE, PressureSolver
 from .profiling import StageTimers
 from .scene import Scene
 from .wall_pressure import extrapolate_wall_pressure, wall_velocity, wall_weights
@@ -325,11 +325,11 @@ class Projection:
             row_of[unknown] = offset + np.arange(unknown.size)
         self._exchange(row_of)
         with self.timers.stage("ppe_assembly"):
-            indptr, cols, vals, rhs = assemble_ppe(nl.offsets, nl.indices, x, z, p.mass, rho_ref, p.kind, surface,
-                                                   row_of, weight_sum, wall_constant, source, unknown, self.h,
-                                                   self.kernel, self._moment_floor)
+            diagonal, off, rhs = assemble_ppe_blocks(nl.offsets, nl.indices, x, z, p.mass, rho_ref, p.kind, surface,
+                                                     row_of, weight_sum, wall_constant, source, unknown, self.h,
+                                                     self.kernel, self._moment_floor, offset, INDEX_SAMPLE)
         initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
-        solution, stats = self.solver.solve(indptr, cols, vals, rhs, initial, offset, rows_sorted=True)
+        solution, stats = self.solver.solve(diagonal, off, rhs, initial)
         self.timers.add("ppe_assembly", stats.matrix_seconds)
         self.timers.add("amg_setup", stats.setup_seconds)
         self.timers.add("krylov_solve", stats.solve_seconds)

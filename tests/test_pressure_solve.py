@@ -1,43 +1,61 @@
-"""The split of a rank's PPE rows into PETSc's diagonal and off-diagonal blocks."""
+"""The PPE rows of a rank written into PETSc's diagonal and off-diagonal blocks."""
 import numpy as np
+import pytest
 
-from pisph.pressure_solve import split_rows, split_sorted_rows
-
-
-def test_split_rows_keeps_every_entry_in_its_block_sorted():
-    rng = np.random.default_rng(3)
-    n_rows, lo = 50, 100  # this rank owns global rows and columns 100..149
-    counts = rng.integers(1, 25, n_rows)
-    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
-    columns = np.concatenate([rng.choice(400, c, replace=False) for c in counts]).astype(np.int32)
-    values = rng.standard_normal(columns.size)
-    (d_ptr, d_col, d_val), (o_ptr, o_col, o_val) = split_rows(indptr, columns, values, np.int32(lo),
-                                                              np.int32(lo + n_rows))
-    for i in range(n_rows):
-        row = dict(zip(columns[indptr[i]:indptr[i + 1]], values[indptr[i]:indptr[i + 1]]))
-        d = slice(d_ptr[i], d_ptr[i + 1])
-        o = slice(o_ptr[i], o_ptr[i + 1])
-        assert np.all(np.diff(d_col[d]) > 0) and np.all(np.diff(o_col[o]) > 0)
-        assert np.all((d_col[d] >= 0) & (d_col[d] < n_rows))
-        assert np.all((o_col[o] < lo) | (o_col[o] >= lo + n_rows))
-        rebuilt = {**{int(c) + lo: v for c, v in zip(d_col[d], d_val[d])}, **dict(zip(o_col[o].tolist(), o_val[o]))}
-        assert rebuilt == {int(c): v for c, v in row.items()}
+from pisph.kernels import CUBIC_SPLINE
+from pisph.neighbours import build_neighbour_list
+from pisph.particles import FLUID, WALL
+from pisph.ppe_assembly import assemble_ppe, assemble_ppe_blocks
+from conftest import lattice
 
 
-def test_split_sorted_rows_equals_the_general_split():
-    # The fast split of `assemble_ppe`'s sorted rows must give exactly the blocks of `split_rows`,
-    # with the indices in the requested dtype; also when [lo, hi) holds every column (no off block).
-    rng = np.random.default_rng(4)
-    n_rows = 60
-    counts = rng.integers(1, 25, n_rows)
-    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    columns = np.concatenate([np.sort(rng.choice(300, c, replace=False)) for c in counts]).astype(np.int64)
-    values = rng.standard_normal(columns.size)
-    for lo, hi in ((120, 180), (0, 300)):
-        fast = split_sorted_rows(indptr, columns, values, lo, hi, np.zeros(0, np.int32))
-        general = split_rows(indptr.astype(np.int32), columns.astype(np.int32), values, np.int32(lo), np.int32(hi))
-        for block_fast, block_general in zip(fast, general):
-            assert block_fast[0].dtype == np.int32 and block_fast[1].dtype == np.int32
-            for a, b in zip(block_fast, block_general):
+def _split(indptr, columns, values, lo, hi):
+    """The oracle: each global row's entries, in order, into the diagonal block (columns - lo) and the rest."""
+    blocks = ([0], [], []), ([0], [], [])
+    for i in range(indptr.size - 1):
+        for c, v in zip(columns[indptr[i]:indptr[i + 1]], values[indptr[i]:indptr[i + 1]]):
+            ptr, col, val = blocks[0] if lo <= c < hi else blocks[1]
+            col.append(c - lo if lo <= c < hi else c)
+            val.append(v)
+        for ptr, col, _ in blocks:
+            ptr.append(len(col))
+    return [tuple(np.array(a) for a in block) for block in blocks]
+
+
+@pytest.mark.parametrize("moment_floor", [-1.0, 0.4])
+def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_floor):
+    # `assemble_ppe_blocks` writes PETSc's two blocks directly; they must hold exactly the entries of
+    # `assemble_ppe`'s global rows (each row sorted) split entry by entry (`_split`), for a rank owning a middle range of rows
+    # (off-diagonal columns on both sides), the first range, and all rows (one rank: no off block).
+    # The scene has what changes a row: walls (whose pressure spreads over fluid columns), surface
+    # particles (columns dropped, P = 0 rows) and the corrected Laplacian.
+    rng = np.random.default_rng(5)
+    dx, h = 0.01, 0.013
+    x, z = lattice(20, dx, jitter=0.15, seed=5)
+    n = x.size
+    kind = np.where(z < 2.5 * dx, WALL, FLUID).astype(np.int8)
+    surface = (kind == FLUID) & (z > 17.5 * dx)
+    nl = build_neighbour_list(x, z, 2 * h)
+    mass = np.full(n, 1000.0 * dx * dx)
+    rho = 1000.0 * (1 + 0.01 * rng.standard_normal(n))
+    weight_sum = np.where(kind == FLUID, 0.0, rng.uniform(0.5, 1.5, n))
+    wall_constant = rng.standard_normal(n)
+    source = rng.standard_normal(n)
+    fluid = np.flatnonzero(kind == FLUID)
+    for first, count in ((97, 120), (0, 150), (0, fluid.size)):
+        unknown = fluid[first:first + count]  # this rank's rows; the other fluid particles are its halo
+        row_of = np.full(n, -1, np.int64)
+        row_of[fluid] = np.arange(fluid.size)
+        args = (nl.offsets, nl.indices, x, z, mass, rho, kind, surface, row_of, weight_sum, wall_constant, source,
+                unknown, h, CUBIC_SPLINE, moment_floor)
+        indptr, columns, values, rhs = assemble_ppe(*args)
+        assert np.all(columns >= 0)
+        assert all(np.all(np.diff(columns[indptr[i]:indptr[i + 1]]) > 0) for i in range(unknown.size))
+        expected = _split(indptr, columns, values, first, first + unknown.size)
+        *blocks, block_rhs = assemble_ppe_blocks(*args, first, np.zeros(0, np.int32))
+        assert np.array_equal(block_rhs, rhs)
+        for block, block_expected in zip(blocks, expected):
+            assert block[0].dtype == np.int32 and block[1].dtype == np.int32
+            for a, b in zip(block, block_expected):
                 assert np.array_equal(a, b)
-    assert fast[1][1].size == 0
+        assert (blocks[1][1].size == 0) == (unknown.size == fluid.size)
