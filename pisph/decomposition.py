@@ -208,22 +208,30 @@ class Decomposition:
         return Particles.concatenate([owned, from_left, from_right])
 
     def update_halo(self, *arrays: np.ndarray) -> None:
-        """Refresh the halo entries of per-particle arrays (owned values sent to the neighbours), in place."""
-        if self.trivial:
+        """Refresh the halo entries of per-particle arrays (owned values sent to the neighbours), in place.
+
+        All the arrays go in one message each way, as the rows of one float64 block (bool, int8 and
+        the int64 rows and ids below 2^53 survive it exactly): each exchange is a point where a rank
+        waits for the other, so a step has as few as its data allow."""
+        if self.trivial or not arrays:
             return
         n = self.n_owned
         n_left, n_right = self._recv_counts
-        for array in arrays:
-            from_left = np.empty(n_left, array.dtype)
-            from_right = np.empty(n_right, array.dtype)
-            self._swap(np.ascontiguousarray(array[self._send[LEFT]]), LEFT, from_right)
-            self._swap(np.ascontiguousarray(array[self._send[RIGHT]]), RIGHT, from_left)
-            array[n:n + n_left] = from_left
-            array[n + n_left:n + n_left + n_right] = from_right
+        from_left = np.empty((len(arrays), n_left))
+        from_right = np.empty((len(arrays), n_right))
+        for direction, incoming in ((LEFT, from_right), (RIGHT, from_left)):
+            send = self._send[direction]
+            block = np.empty((len(arrays), send.size))
+            for row, array in zip(block, arrays):
+                row[:] = array[send]
+            self._swap(block, direction, incoming)
+        for array, left, right in zip(arrays, from_left, from_right):
+            array[n:n + n_left] = left
+            array[n + n_left:n + n_left + n_right] = right
 
-    def update_halo_x(self, x: np.ndarray) -> None:
-        """`update_halo` for x positions: periodic images keep their offset of one period."""
-        self.update_halo(x)
+    def update_halo_positions(self, x: np.ndarray, *arrays: np.ndarray) -> None:
+        """`update_halo` of x positions and other arrays: periodic images keep their offset of one period."""
+        self.update_halo(x, *arrays)
         if self.period and not self.trivial:
             n, (n_left, n_right) = self.n_owned, self._recv_counts
             x[n:n + n_left] += self._x_offset[LEFT]

@@ -78,22 +78,23 @@ class Projection:
         this step (both ends of a pair move)."""
         return self.support + 2.2 * (max_speed + self.scene.physics.gravity * dt) * dt + 1e-6 * self.h
 
-    def _local(self, owned_values: np.ndarray, total: int) -> np.ndarray:
-        """Values computed for the owned particles, extended to the halo from the owners."""
-        values = np.zeros(total, owned_values.dtype)
-        values[:owned_values.shape[0]] = owned_values
-        with self.timers.stage("halo_exchange"):
-            self.decomposition.update_halo(values)
-        return values
+    def _local(self, total: int, *owned_values: np.ndarray) -> list[np.ndarray]:
+        """Values computed for the owned particles, extended to the halo from the owners (one exchange)."""
+        extended = []
+        for owned in owned_values:
+            values = np.zeros(total, owned.dtype)
+            values[:owned.shape[0]] = owned
+            extended.append(values)
+        self._exchange(*extended)
+        return extended
 
     def _exchange(self, *arrays: np.ndarray) -> None:
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo(*arrays)
 
-    def _exchange_positions(self, p: Particles) -> None:
+    def _exchange_positions(self, p: Particles, *others: np.ndarray) -> None:
         with self.timers.stage("halo_exchange"):
-            self.decomposition.update_halo_x(p.x)
-            self.decomposition.update_halo(p.z)
+            self.decomposition.update_halo_positions(p.x, p.z, *others)
 
     def advance(self, p: Particles, n: int, dt: float, max_speed: float) -> NeighbourList:
         """Advance the owned particles p[:n] by dt (p[n:] is the halo); returns the step's neighbour
@@ -112,8 +113,9 @@ class Projection:
             ax, az = operators.viscous_acceleration(nl.offsets, nl.indices, p.x, p.z, u_wall, w_wall, p.mass, rho_ref,
                                                     p.kind, sc.physics.nu, self.h, self.kernel, n)
             ax += sc.physics.body_force
-        u_star = np.where(fluid, p.u + self._local(ax, total) * dt, p.u)
-        w_star = np.where(fluid, p.w + (self._local(az, total) - g) * dt, p.w)
+        ax, az = self._local(total, ax, az)
+        u_star = np.where(fluid, p.u + ax * dt, p.u)
+        w_star = np.where(fluid, p.w + (az - g) * dt, p.w)
         with self.timers.stage("operators"):
             x_star = p.x + u_star * dt
             z_star = p.z + w_star * dt
@@ -138,17 +140,16 @@ class Projection:
                 source = operators.velocity_divergence(nl.offsets, nl.indices, x_star, z_star, u_star, w_star, p.mass,
                                                        rho_ref, p.kind, self.h, self.kernel, n) / dt
             source = self._closed_domain(surface, source, p, n)
-        rho_star, surface = self._local(rho_star, total), self._local(surface, total)
+        rho_star, surface = self._local(total, rho_star, surface)
         xg, zg = self._operator_positions(p, nl, anchor, x_star, z_star, u_star, w_star, dt, n)
         nl = self.cover(nl, anchor, xg, zg)
         with self.timers.stage("operators"):
             spray = unanchored_clusters(nl.offsets, nl.indices, xg, zg, p.kind, surface, self.support, n)
-        surface = self._local(surface[:n] | spray, total)
+        surface, = self._local(total, surface[:n] | spray)
         with self.timers.stage("operators"):
             wall_u, normal_x, normal_z, impact = self._piston_foot(p, self._impact_weights(p, surface))
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, xg, zg, wall_u, p.w, p.kind,
                                                      normal_x, normal_z, rho0, g, dt, self.h, self.kernel, impact)
-        self._exchange(weight_sum, wall_constant)
 
         pressure = self._solve(p, nl, xg, zg, rho_ref, surface, source, weight_sum, wall_constant, p.p, n)
 
@@ -166,8 +167,7 @@ class Projection:
             p.z[:n] = np.where(fluid[:n], p.z[:n] + step_w * dt, p.z[:n])
             p.u[:n], p.w[:n] = u_new, w_new
             p.p, p.rho, p.free_surface = pressure, rho_star, surface
-        self._exchange_positions(p)
-        self._exchange(p.u, p.w)
+        self._exchange_positions(p, p.u, p.w)
         nl = self.cover(nl, anchor, p.x, p.z)
         if sc.solver.ppe_source == "divergence_free" and sc.solver.density_correction:
             self._correct_density(p, nl, n, dt, surface, rho_ref)
@@ -205,7 +205,7 @@ class Projection:
             mean_u, mean_w = operators.shepard_velocity(nl.offsets, nl.indices, anchor[0], anchor[1], u_star, w_star,
                                                         p.kind, self.h, self.kernel, n)
         total = len(p)
-        mean_u, mean_w = self._local(mean_u, total), self._local(mean_w, total)
+        mean_u, mean_w = self._local(total, mean_u, mean_w)
         beta_dt = self.scene.solver.noise_damping * dt
         return (np.where(fluid, anchor[0] + beta_dt * (u_star - mean_u), anchor[0]),
                 np.where(fluid, anchor[1] + beta_dt * (w_star - mean_w), anchor[1]))
@@ -294,7 +294,6 @@ class Projection:
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
                                                      np.zeros(len(p)))
-        self._exchange(weight_sum, wall_constant)
         q = self._solve(p, nl, p.x, p.z, rho_ref, surface, source, weight_sum, wall_constant, None, n)
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, p.x, p.z, p.kind, q, weight_sum, wall_constant, self.h,
@@ -323,7 +322,7 @@ class Projection:
             offset = self.decomposition.row_offset(unknown.size)
             row_of = np.full(total, -1, np.int64)
             row_of[unknown] = offset + np.arange(unknown.size)
-        self._exchange(row_of)
+        self._exchange(row_of, weight_sum, wall_constant)  # the wall condition of the halo's solids too
         with self.timers.stage("ppe_assembly"):
             diagonal, off, rhs = assemble_ppe_blocks(nl.offsets, nl.indices, x, z, p.mass, rho_ref, p.kind, surface,
                                                      row_of, weight_sum, wall_constant, source, unknown, self.h,

@@ -234,8 +234,7 @@ class Simulation:
                                          sc.shifting.max_fraction * sc.dx, n, sc.shifting.reference_speed)
             p.x[:n], p.z[:n], p.u[:n], p.w[:n] = x, z, u, w
         with self.timers.stage("halo_exchange"):
-            self.decomposition.update_halo_x(p.x)
-            self.decomposition.update_halo(p.z, p.u, p.w)
+            self.decomposition.update_halo_positions(p.x, p.z, p.u, p.w)
 
     def _tank_bounds(self) -> tuple[float, float, float, float]:
         """Where a fluid particle may be: inside the wall particles (anywhere in x if periodic),
