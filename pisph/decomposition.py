@@ -63,6 +63,20 @@ class Decomposition:
     def sum(self, value):
         return value if self.serial else self.comm.allreduce(value, op=MPI.SUM)
 
+    def sum_each(self, values) -> np.ndarray:
+        """Element-wise sums of several scalars over the ranks, in one reduction."""
+        return self._reduce_each(values, MPI.SUM)
+
+    def max_each(self, values) -> np.ndarray:
+        """Element-wise maxima of several scalars over the ranks, in one reduction."""
+        return self._reduce_each(values, MPI.MAX)
+
+    def _reduce_each(self, values, op) -> np.ndarray:
+        buffer = np.array(values, dtype=np.float64)
+        if not self.serial:
+            self.comm.Allreduce(MPI.IN_PLACE, buffer, op=op)
+        return buffer
+
     def allgather(self, value) -> list:
         """Every rank's `value`, in rank order."""
         return [value] if self.serial else self.comm.allgather(value)

@@ -26,16 +26,8 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
     surface = p.free_surface[sl][fluid]
     speed2 = u * u + w * w
     connected = rho >= 0.5 * rho0
-    local = {
-        "kinetic_energy": float(0.5 * np.sum(m * speed2)),
-        "potential_energy": float(np.sum(m * gravity * z)),
-        "volume": float(np.sum(np.where(surface, m / rho0, m / rho))),
-        "n_fluid": float(m.size),
-    }
-    result = {key: decomposition.sum(value) for key, value in local.items()}
-    result["max_speed"] = decomposition.max(float(np.sqrt(speed2.max())) if m.size else 0.0)
-    front = float(p.x[sl][fluid][connected].max()) if connected.any() else -np.inf
-    result["front_x"] = decomposition.max(front)
+    sums = decomposition.sum_each([0.5 * np.sum(m * speed2), np.sum(m * gravity * z),
+                                   np.sum(np.where(surface, m / rho0, m / rho)), m.size])
     x = p.x[sl][fluid]
     depth = 0.0
     if m.size:
@@ -44,5 +36,9 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
             depth = max(depth, float(-x.min()), float(x.max() - tank.length))
         if tank.lid:
             depth = max(depth, float(z.max() - tank.height))
-    result["wall_penetration"] = decomposition.max(max(depth, 0.0))
-    return result
+    front = float(x[connected].max()) if connected.any() else -np.inf
+    maxima = decomposition.max_each([np.sqrt(speed2.max()) if m.size else 0.0, front, max(depth, 0.0)])
+    # one reduction each for the sums and the maxima: the diagnostics run every step
+    return {"kinetic_energy": float(sums[0]), "potential_energy": float(sums[1]), "volume": float(sums[2]),
+            "n_fluid": float(sums[3]), "max_speed": float(maxima[0]), "front_x": float(maxima[1]),
+            "wall_penetration": float(maxima[2])}
