@@ -11,6 +11,10 @@ others' load (which hits 2-rank runs harder: they need both cores); all repeats 
 (neighbour search, halo exchange, migration, assembly, AMG set-up, Krylov solve, rest), the
 speed-up of 2 ranks over 1, the cost per particle-step and the resident memory per particle,
 and writes JSON. A benchmark: it never fails on a time.
+
+It also measures the machine's memory bandwidth on 1 and on 2 ranks at once (numpy
+`a = b + c` on 160 MB a rank for 2 s, before the runs and after them): the stages that stream
+the matrix (the Krylov solve, the AMG set-up) can speed up no more than that on 2 ranks.
 """
 from __future__ import annotations
 
@@ -57,6 +61,37 @@ def worker(sizes: list[int], steps: int, warmup: int, out: str) -> None:
         Path(out).write_text(json.dumps(rows))
 
 
+def bandwidth_worker(out: str, seconds: float = 2.0) -> None:
+    """Every rank adds two 53 MB arrays into a third for `seconds`; the ranks' bandwidths summed."""
+    import numpy as np
+    from mpi4py import MPI
+    comm = MPI.COMM_WORLD
+    n = 160 * 2 ** 20 // 24
+    a, b, c = np.ones(n), np.ones(n), np.empty(n)
+    np.add(a, b, out=c)
+    comm.Barrier()
+    t0 = time.perf_counter()
+    count = 0
+    while time.perf_counter() - t0 < seconds:
+        np.add(a, b, out=c)
+        count += 1
+    rate = 24.0 * n * count / (time.perf_counter() - t0) / 1e9
+    total = comm.allreduce(rate, op=MPI.SUM)
+    if comm.rank == 0:
+        Path(out).write_text(json.dumps(total))
+
+
+def measure_bandwidth(ranks: list[int], env: dict) -> dict[int, float]:
+    result = {}
+    for r in ranks:
+        out = HERE / f".bandwidth_{r}.json"
+        subprocess.run(["mpirun", "-n", str(r), "--oversubscribe", "--quiet", sys.executable, __file__,
+                        "--bandwidth-worker", str(out)], check=True, env=env)
+        result[r] = json.loads(out.read_text())
+        out.unlink()
+    return result
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="20000,40000,160000,1000000")
@@ -66,17 +101,23 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", default=str(HERE / "scaling.json"))
     parser.add_argument("--worker", metavar="OUT")
+    parser.add_argument("--bandwidth-worker", metavar="OUT")
     args = parser.parse_args()
+    if args.bandwidth_worker:
+        bandwidth_worker(args.bandwidth_worker)
+        return
     sizes = [int(s) for s in args.sizes.split(",")]
     if args.worker:
         worker(sizes, args.steps, args.warmup, args.worker)
         return
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    rank_counts = [int(r) for r in args.ranks.split(",")]
+    bandwidth = [measure_bandwidth(rank_counts, env)]
     results = []
     for size in sizes:
         runs: dict[int, list[dict]] = {}
         for _ in range(max(args.repeats, 1)):
-            for ranks in (int(r) for r in args.ranks.split(",")):
+            for ranks in rank_counts:
                 out = HERE / f".scaling_{ranks}.json"
                 subprocess.run(["mpirun", "-n", str(ranks), "--oversubscribe", "--quiet", sys.executable, __file__,
                                 "--worker", str(out), "--sizes", str(size), "--steps", str(args.steps),
@@ -86,6 +127,7 @@ def main() -> None:
         for ranks, rows in runs.items():
             best = min(rows, key=lambda r: r["ms_per_step"])
             results.append({**best, "repeats_ms": [r["ms_per_step"] for r in rows]})
+    bandwidth.append(measure_bandwidth(rank_counts, env))
     results.sort(key=lambda r: (r["ranks"], r["n_particles"]))
     stages = list(results[0]["split_ms"])
     print(f"{'particles':>10} {'ranks':>5} {'ms/step':>9} {'speed-up':>8} {'us/p-step':>9} {'B/particle':>10} " +
@@ -96,7 +138,10 @@ def main() -> None:
         print(f"{r['n_particles']:>10} {r['ranks']:>5} {r['ms_per_step']:>9.1f} {speedup:>8.2f} "
               f"{r['us_per_particle_step']:>9.3f} {r['bytes_per_particle']:>10.0f} " +
               " ".join(f"{r['split_ms'][s]:>9.2f}" for s in stages))
-    Path(args.json).write_text(json.dumps(results, indent=2))
+    for when, rates in zip(("before", "after"), bandwidth):
+        print(f"memory bandwidth {when} the runs (GB/s, all ranks): " + ", ".join(
+            f"{r} rank{'s' if r > 1 else ''} {rate:.1f} (x{rate / rates[rank_counts[0]]:.2f})" for r, rate in rates.items()))
+    Path(args.json).write_text(json.dumps({"runs": results, "memory_bandwidth_gb_s": bandwidth}, indent=2))
     print("repeats (ms/step): " + "; ".join(f"{r['n_particles']} x{r['ranks']}: " +
                                               ", ".join(f"{m:.1f}" for m in r["repeats_ms"]) for r in results))
     print(f"written {args.json}")
