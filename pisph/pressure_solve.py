@@ -71,7 +71,7 @@ class SolveStats:
 class PressureSolver:
     """GMRES + BoomerAMG for one PPE per step; owns its PETSc handles."""
 
-    def __init__(self, rtol: float, max_it: int, comm=None, reuse_setup: int = 10) -> None:
+    def __init__(self, rtol: float, max_it: int, comm=None, reuse_setup: int = 20) -> None:
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
         opts = PETSc.Options()
         # Flexible GMRES, preconditioned on the right: it tests the true residual (a lagged AMG
