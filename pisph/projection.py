@@ -145,7 +145,7 @@ class Projection:
         nl = self.cover(nl, anchor, xg, zg)
         with self.timers.stage("operators"):
             spray = unanchored_clusters(nl.offsets, nl.indices, xg, zg, p.kind, surface, self.support, n)
-        surface, = self._local(total, surface[:n] | spray)
+        [surface] = self._local(total, surface[:n] | spray)
         with self.timers.stage("operators"):
             wall_u, normal_x, normal_z, impact = self._piston_foot(p, self._impact_weights(p, surface))
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, xg, zg, wall_u, p.w, p.kind,
