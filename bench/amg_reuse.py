@@ -1,12 +1,15 @@
 """What sharing one BoomerAMG set-up over several solves saves: time per step, its AMG set-up and
-Krylov parts, and the mean GMRES iterations, for `solver.amg_reuse` values, on one rank.
+Krylov parts, PPE solves per step and GMRES iterations per solve, for `solver.amg_reuse` values, on one rank.
 
-    .venv/bin/python bench/amg_reuse.py [--reuse 10,20] [--steps 40] [--repeats 2] [--json bench/amg_reuse.json]
+    .venv/bin/python bench/amg_reuse.py [--reuse 10,20] [--steps 40] [--repeats 2] [--scenes a,b]
+                                        [--json bench/amg_reuse.json]
 
-Scenes: the still-water tank of bench/step_cost.py at 160 K particles, `solitary_flat` (two solves
-a step) and `dam_break` (violent: its growing iterations trigger set-ups). The values run one after
-the other, `--repeats` times over; each keeps its fastest repeat (the iterations do not depend on
-the machine). A benchmark: it never fails on a time.
+Scenes: the still-water tank of bench/step_cost.py at 160 K particles (one solve a step),
+`solitary_flat` and `dam_break` (two solves a step: the divergence-free one and the density
+correction; the dam break is violent, its growing iterations trigger set-ups). A set-up is also made
+after every spatial re-sort (every 20 steps): with one solve a step, any amg_reuse >= 20 is the same.
+The values run one after the other, `--repeats` times over; each keeps its fastest repeat (the
+iterations do not depend on the machine). A benchmark: it never fails on a time.
 """
 from __future__ import annotations
 
@@ -35,17 +38,18 @@ def measure(name: str, reuse: int, steps: int, warmup: int = 3) -> dict:
     for _ in range(warmup):
         sim.step()
     sim.timers.reset()
-    iterations = 0
+    solves, iterations = sim.projection.solves, sim.projection.solve_iterations
     t0 = time.perf_counter()
     for _ in range(steps):
         sim.step()
-        iterations += sim.ppe_iterations
     total = time.perf_counter() - t0
+    solves = sim.projection.solves - solves
+    iterations = sim.projection.solve_iterations - iterations
     seconds = dict(sim.timers.seconds)
     sim.close()
     return {"scene": name, "amg_reuse": reuse, "ms_per_step": 1e3 * total / steps,
             "amg_setup_ms": 1e3 * seconds["amg_setup"] / steps, "krylov_ms": 1e3 * seconds["krylov_solve"] / steps,
-            "mean_iterations": iterations / steps}
+            "solves_per_step": solves / steps, "iterations_per_solve": iterations / max(solves, 1)}
 
 
 def main() -> None:
@@ -65,10 +69,11 @@ def main() -> None:
                 if reuse not in best or row["ms_per_step"] < best[reuse]["ms_per_step"]:
                     best[reuse] = row
         rows.extend(best.values())
-    print(f"{'scene':>18} {'reuse':>5} {'ms/step':>8} {'AMG set-up':>10} {'Krylov':>8} {'iterations':>10}")
+    print(f"{'scene':>18} {'reuse':>5} {'ms/step':>8} {'AMG set-up':>10} {'Krylov':>8} {'solves/step':>11} "
+          f"{'it/solve':>8}")
     for r in rows:
         print(f"{r['scene']:>18} {r['amg_reuse']:>5} {r['ms_per_step']:>8.1f} {r['amg_setup_ms']:>10.2f} "
-              f"{r['krylov_ms']:>8.2f} {r['mean_iterations']:>10.2f}")
+              f"{r['krylov_ms']:>8.2f} {r['solves_per_step']:>11.2f} {r['iterations_per_solve']:>8.2f}")
     Path(args.json).write_text(json.dumps(rows, indent=2))
     print(f"written {args.json}")
 

@@ -13,7 +13,7 @@ speed-up of 2 ranks over 1, the cost per particle-step and the resident memory p
 and writes JSON. A benchmark: it never fails on a time.
 
 It also measures the machine's memory bandwidth on 1 and on 2 ranks at once (numpy
-`a = b + c` on 160 MB a rank for 2 s, before the runs and after them): the stages that stream
+`a = b + c` on 160 MiB a rank for 2 s, before the runs and after them): the stages that stream
 the matrix (the Krylov solve, the AMG set-up) can speed up no more than that on 2 ranks.
 """
 from __future__ import annotations
@@ -62,7 +62,7 @@ def worker(sizes: list[int], steps: int, warmup: int, out: str) -> None:
 
 
 def bandwidth_worker(out: str, seconds: float = 2.0) -> None:
-    """Every rank adds two 53 MB arrays into a third for `seconds`; the ranks' bandwidths summed."""
+    """Every rank adds two 53 MiB arrays into a third for `seconds`; the ranks' bandwidths summed."""
     import numpy as np
     from mpi4py import MPI
     comm = MPI.COMM_WORLD
@@ -141,7 +141,9 @@ def main() -> None:
     for when, rates in zip(("before", "after"), bandwidth):
         print(f"memory bandwidth {when} the runs (GB/s, all ranks): " + ", ".join(
             f"{r} rank{'s' if r > 1 else ''} {rate:.1f} (x{rate / rates[rank_counts[0]]:.2f})" for r, rate in rates.items()))
-    Path(args.json).write_text(json.dumps({"runs": results, "memory_bandwidth_gb_s": bandwidth}, indent=2))
+    Path(args.json).write_text(json.dumps({"runs": results, "memory_bandwidth_gb_s": {
+        "before": {f"{r} ranks": v for r, v in bandwidth[0].items()},
+        "after": {f"{r} ranks": v for r, v in bandwidth[1].items()}}}, indent=2))
     print("repeats (ms/step): " + "; ".join(f"{r['n_particles']} x{r['ranks']}: " +
                                               ", ".join(f"{m:.1f}" for m in r["repeats_ms"]) for r in results))
     print(f"written {args.json}")

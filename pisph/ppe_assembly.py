@@ -215,7 +215,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, r
     row_vals = np.empty(longest)
     d_ptr = np.zeros(n_rows + 1, itype)
     o_ptr = np.zeros(n_rows + 1, itype)
-    # Both sized for every entry: the pages of the part left unwritten are never touched.
+    # Both sized for every entry (np.empty: the part left unwritten is address space, mostly never touched).
     d_col = np.empty(bound, itype)
     d_val = np.empty(bound)
     o_col = np.empty(bound, itype)

@@ -68,7 +68,9 @@ class Projection:
         self.support = SUPPORT_RADIUS * self.h
         self.solver = PressureSolver(scene.solver.ksp_rtol, scene.solver.ksp_max_it,
                                      reuse_setup=scene.solver.amg_reuse)
-        self.ppe_iterations = 0
+        self.ppe_iterations = 0  # of the step's last solve
+        self.solves = 0  # PPE solves so far, and their GMRES iterations together
+        self.solve_iterations = 0
         self._closed = False  # no free surface this step: pressure fixed at one particle
         # the corrected Laplacian uses the corrected gradient's renormalisation, with its floor
         self._moment_floor = scene.solver.gradient_eigenvalue_floor if scene.solver.laplacian == "corrected" else -1.0
@@ -333,6 +335,8 @@ class Projection:
         self.timers.add("amg_setup", stats.setup_seconds)
         self.timers.add("krylov_solve", stats.solve_seconds)
         self.ppe_iterations = stats.iterations
+        self.solves += 1
+        self.solve_iterations += stats.iterations
         pressure = np.zeros(total)
         pressure[unknown] = np.where(surface[unknown], 0.0, solution)
         self._exchange(pressure)

@@ -132,11 +132,15 @@ class Solver:
     free_surface_detection: str = "density"
     ksp_rtol: float = 1.0e-8
     ksp_max_it: int = 500
-    # Solves that share one BoomerAMG set-up (1: a new set-up every solve); a set-up is also made when the
-    # iterations grow, after a failed solve and after every spatial re-sort (20 steps). 20 against 10
-    # (`bench/amg_reuse.py`, 1 rank, 2026-12-13): set-up per step 21.2 -> 11.1 ms (still water, 164 K),
-    # 5.4 -> 2.8 (solitary_flat), 0.47 -> 0.43 (dam_break, whose iterations trigger set-ups); mean
-    # iterations 5.40 -> 5.53, 6.00 -> 6.00, 9.3 -> 10.2. The solution is the same to ksp_rtol either way.
+    # Solves that share one BoomerAMG set-up (1: a new set-up every solve). A set-up is also made when the
+    # iterations grow past twice (or 3 more than) those after the last one, when a solve fails, when the
+    # number of unknowns changes, and after every spatial re-sort (every 20 steps, and after any migration):
+    # with one solve a step any value >= 20 is the same. 20 against 10 (`bench/amg_reuse.py`, 1 rank,
+    # 2026-12-13, two runs): still water 164 K (1 solve a step) set-up 20.3 -> 12.8 ms per step, Krylov
+    # 98 -> 101, 5.40 -> 5.53 iterations, the whole step within noise (-1.5 % / +4.7 %); solitary_flat
+    # (2 solves) set-up 4.75 -> 2.40, 5.00 iterations both, step -2 % / -9 %; dam_break (2 solves, its
+    # growing iterations trigger set-ups) 9.8 -> 10.6 iterations, step -11 % / -4 %. The solution is the
+    # same to ksp_rtol either way.
     amg_reuse: int = 20
     # Weight of the impact term rho (v_n / dt) d of the wall pressure (`wall_pressure.py`), in [0, 1] for every
     # fluid particle; negative: automatic (`Projection._impact_weights`: 1 for every fluid particle with the
