@@ -1,9 +1,11 @@
 """Time per step on 1 and 2 ranks, split by stage, for still-water tanks from ~20 K to ~1 M particles.
 
-    .venv/bin/python bench/scaling.py [--sizes 20000,40000,160000,1000000] [--steps 5] [--ranks 1,2] [--repeats 3]
+    .venv/bin/python bench/scaling.py [--sizes 20000,40000,160000,1000000] [--steps 20] [--ranks 1,2] [--repeats 3]
 
 Starts `mpirun -n R` for each size and rank count (this file is its own worker: `--worker`),
-which runs a few warm-up steps, then timed steps. The rank counts of one size run one after
+which runs a few warm-up steps, then timed steps (a multiple of 20: the particles are re-sorted and
+the AMG set-up remade every 20 steps, so a shorter window may hold no set-up at all and leave its
+cost out). The rank counts of one size run one after
 the other, `--repeats` times over (1, 2, 1, 2, ...), and each keeps its fastest repeat: this
 machine is shared, and the fastest of several interleaved runs is the one least disturbed by
 others' load (which hits 2-rank runs harder: they need both cores); all repeats are in the JSON,
@@ -95,7 +97,7 @@ def measure_bandwidth(ranks: list[int], env: dict) -> dict[int, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="20000,40000,160000,1000000")
-    parser.add_argument("--steps", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=2)
     parser.add_argument("--ranks", default="1,2")
     parser.add_argument("--repeats", type=int, default=3)
@@ -110,6 +112,10 @@ def main() -> None:
     if args.worker:
         worker(sizes, args.steps, args.warmup, args.worker)
         return
+    from pisph.simulation import REORDER_EVERY
+    if args.steps % REORDER_EVERY:
+        print(f"note: --steps {args.steps} is not a multiple of {REORDER_EVERY}: the AMG set-ups (one per re-sort) "
+              "are not counted in proportion")
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
     rank_counts = [int(r) for r in args.ranks.split(",")]
     bandwidth = [measure_bandwidth(rank_counts, env)]
