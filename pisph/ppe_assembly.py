@@ -1,4 +1,4 @@
-"""Assembly of the pressure Poisson equation into CSR rows (numba).
+"""Assembly of the pressure Poisson equation into PETSc's CSR blocks (numba).
 
 Unknowns are the owned fluid particles, one row each, with global column
 indices. Row a of an interior particle is Eq. (20), negated so that the
@@ -177,37 +177,20 @@ def _row_bound(offsets, indices, kind, unknown_particles):
 
 
 @njit(cache=True)
-def assemble_ppe(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
-                 source, unknown_particles, h, kernel, moment_floor=-1.0):
-    """CSR arrays (indptr, columns, values) and right-hand side of the PPE.
+def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
+                        source, unknown_particles, h, kernel, moment_floor, first_row, index_sample):
+    """The PPE rows of this rank (global rows first_row ... first_row + n_rows - 1), written straight
+    into PETSc's two blocks: the diagonal block, columns made local, and the off-diagonal block,
+    global columns; each (indptr, columns, values), indices in the dtype of `index_sample`, every row
+    sorted by column; and the right-hand side. With first_row = 0 and every unknown on this rank the
+    diagonal block is the whole matrix in CSR form. (Splitting global CSR rows afterwards cost 5-10 ms
+    a solve on 2 ranks at 160 K particles.)
 
     unknown_particles: local indices of the owned fluid particles, in row order.
     row_of[b]: global row of fluid particle b (owned or halo).
     weight_sum[s], wall_constant[s]: of the wall condition of solid particle s
     (P_s = sum_f W_sf P_f / weight_sum[s] + wall_constant[s]); weight_sum 0 means P_s = 0.
     """
-    n_rows = unknown_particles.shape[0]
-    bound, _ = _row_bound(offsets, indices, kind, unknown_particles)
-    cols = np.empty(bound, np.int64)
-    vals = np.empty(bound)
-    rhs = np.zeros(n_rows)
-    indptr = np.zeros(n_rows + 1, np.int64)
-    pos = 0
-    for r in range(n_rows):
-        pos, rhs[r] = _row(unknown_particles[r], offsets, indices, x, z, mass, rho, kind, free_surface, row_of,
-                           weight_sum, wall_constant, source, h, kernel, moment_floor, cols, vals, pos)
-        indptr[r + 1] = pos
-    return indptr, cols[:pos], vals[:pos], rhs  # views of the work arrays: every row is sorted
-
-
-@njit(cache=True)
-def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
-                        source, unknown_particles, h, kernel, moment_floor, first_row, index_sample):
-    """`assemble_ppe` written straight into PETSc's two blocks of this rank's rows (global rows
-    first_row ... first_row + n_rows - 1): the diagonal block, columns made local, and the
-    off-diagonal block, global columns; each (indptr, columns, values), indices in the dtype of
-    `index_sample`, rows sorted; and the right-hand side. The same rows as `assemble_ppe`, with no
-    second pass over them (on 2 ranks at 160 K particles that split cost 5-10 ms a solve)."""
     n_rows = unknown_particles.shape[0]
     itype = index_sample.dtype
     bound, longest = _row_bound(offsets, indices, kind, unknown_particles)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pisph.ppe_assembly import assemble_ppe_blocks
 from pisph.scene import FluidBlock, Scene, Tank
 
 
@@ -23,6 +24,14 @@ def lattice(n: int, dx: float, jitter: float = 0.0, seed: int = 0) -> tuple[np.n
         x = x + rng.uniform(-jitter, jitter, x.size) * dx
         z = z + rng.uniform(-jitter, jitter, z.size) * dx
     return x, z
+
+
+def ppe_rows(*args, moment_floor: float = -1.0):
+    """(indptr, columns, values, rhs): the PPE rows of `assemble_ppe_blocks` when one rank holds every
+    unknown (first_row 0), so the diagonal block is the whole matrix with global columns."""
+    diagonal, off, rhs = assemble_ppe_blocks(*args, moment_floor, 0, np.zeros(0, np.int64))
+    assert off[1].size == 0
+    return (*diagonal, rhs)
 
 
 def csr_matvec(indptr: np.ndarray, cols: np.ndarray, vals: np.ndarray, vector: np.ndarray) -> np.ndarray:

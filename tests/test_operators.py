@@ -6,8 +6,7 @@ from pisph import operators
 from pisph.kernels import CUBIC_SPLINE, WENDLAND_C2
 from pisph.neighbours import build_neighbour_list
 from pisph.particles import FLUID
-from pisph.ppe_assembly import assemble_ppe
-from conftest import csr_matvec, lattice
+from conftest import csr_matvec, lattice, ppe_rows
 
 RHO0 = 1000.0
 DX = 0.01
@@ -78,8 +77,8 @@ def test_ppe_rows_give_the_laplacian_of_a_quadratic(kernel):
     rho = np.full(n, RHO0)
     surface = np.zeros(n, np.bool_)
     unknown = np.arange(n)
-    indptr, cols, vals, rhs = assemble_ppe(nl.offsets, nl.indices, x, z, mass, rho, kind, surface, unknown,
-                                           np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel)
+    indptr, cols, vals, rhs = ppe_rows(nl.offsets, nl.indices, x, z, mass, rho, kind, surface, unknown,
+                                       np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel)
     p = x ** 2 + 2 * z ** 2
     laplacian = -csr_matvec(indptr, cols, vals, p) * RHO0
     eta2 = (0.1 * h) ** 2
@@ -95,8 +94,8 @@ def test_ppe_rows_give_the_laplacian_of_a_quadratic(kernel):
 def _rows(x, z, h, nl, mass, kind, kernel, moment_floor):
     n = x.size
     unknown = np.arange(n)
-    return assemble_ppe(nl.offsets, nl.indices, x, z, mass, np.full(n, RHO0), kind, np.zeros(n, np.bool_), unknown,
-                        np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel, moment_floor)
+    return ppe_rows(nl.offsets, nl.indices, x, z, mass, np.full(n, RHO0), kind, np.zeros(n, np.bool_), unknown,
+                    np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel, moment_floor=moment_floor)
 
 
 @pytest.mark.parametrize("kernel", [CUBIC_SPLINE, WENDLAND_C2])

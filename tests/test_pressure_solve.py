@@ -5,8 +5,8 @@ import pytest
 from pisph.kernels import CUBIC_SPLINE
 from pisph.neighbours import build_neighbour_list
 from pisph.particles import FLUID, WALL
-from pisph.ppe_assembly import assemble_ppe, assemble_ppe_blocks
-from conftest import lattice
+from pisph.ppe_assembly import assemble_ppe_blocks
+from conftest import lattice, ppe_rows
 
 
 def _split(indptr, columns, values, lo, hi):
@@ -24,9 +24,10 @@ def _split(indptr, columns, values, lo, hi):
 
 @pytest.mark.parametrize("moment_floor", [-1.0, 0.4])
 def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_floor):
-    # `assemble_ppe_blocks` writes PETSc's two blocks directly; they must hold exactly the entries of
-    # `assemble_ppe`'s global rows (each row sorted) split entry by entry (`_split`), for a rank owning a middle range of rows
-    # (off-diagonal columns on both sides), the first range, and all rows (one rank: no off block).
+    # `assemble_ppe_blocks` writes PETSc's two blocks directly; for a rank owning a middle range of rows
+    # (off-diagonal columns on both sides) and the first range they must hold exactly the entries of the
+    # same rows of the one-rank matrix (all rows, global columns, each row sorted) split entry by entry
+    # (`_split`): a row depends only on its particle, not on which rank assembles it.
     # The scene has what changes a row: walls (whose pressure spreads over fluid columns), surface
     # particles (columns dropped, P = 0 rows) and the corrected Laplacian.
     rng = np.random.default_rng(5)
@@ -42,20 +43,22 @@ def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_fl
     wall_constant = rng.standard_normal(n)
     source = rng.standard_normal(n)
     fluid = np.flatnonzero(kind == FLUID)
-    for first, count in ((97, 120), (0, 150), (0, fluid.size)):
-        unknown = fluid[first:first + count]  # this rank's rows; the other fluid particles are its halo
-        row_of = np.full(n, -1, np.int64)
-        row_of[fluid] = np.arange(fluid.size)
-        args = (nl.offsets, nl.indices, x, z, mass, rho, kind, surface, row_of, weight_sum, wall_constant, source,
-                unknown, h, CUBIC_SPLINE, moment_floor)
-        indptr, columns, values, rhs = assemble_ppe(*args)
-        assert np.all(columns >= 0)
-        assert all(np.all(np.diff(columns[indptr[i]:indptr[i + 1]]) > 0) for i in range(unknown.size))
-        expected = _split(indptr, columns, values, first, first + unknown.size)
-        *blocks, block_rhs = assemble_ppe_blocks(*args, first, np.zeros(0, np.int32))
-        assert np.array_equal(block_rhs, rhs)
+    row_of = np.full(n, -1, np.int64)
+    row_of[fluid] = np.arange(fluid.size)
+    common = (nl.offsets, nl.indices, x, z, mass, rho, kind, surface, row_of, weight_sum, wall_constant, source)
+    indptr, columns, values, rhs = ppe_rows(*common, fluid, h, CUBIC_SPLINE, moment_floor=moment_floor)
+    assert np.all(columns >= 0) and columns.dtype == np.int64
+    assert all(np.all(np.diff(columns[indptr[i]:indptr[i + 1]]) > 0) for i in range(fluid.size))
+    assert np.any(values[indptr[:-1]] == 1.0) and np.any(weight_sum > 0)  # surface rows and walls are in it
+    for first, count in ((97, 120), (0, 150)):
+        rows = slice(indptr[first], indptr[first + count])  # these rows of the one-rank matrix, as CSR
+        expected = _split(indptr[first:first + count + 1] - indptr[first], columns[rows], values[rows], first,
+                          first + count)
+        *blocks, block_rhs = assemble_ppe_blocks(*common, fluid[first:first + count], h, CUBIC_SPLINE, moment_floor,
+                                                 first, np.zeros(0, np.int32))
+        assert np.array_equal(block_rhs, rhs[first:first + count])
         for block, block_expected in zip(blocks, expected):
             assert block[0].dtype == np.int32 and block[1].dtype == np.int32
             for a, b in zip(block, block_expected):
                 assert np.array_equal(a, b)
-        assert (blocks[1][1].size == 0) == (unknown.size == fluid.size)
+        assert blocks[1][1].size > 0  # columns of the other rank's rows
