@@ -146,7 +146,8 @@ def main() -> None:
               " ".join(f"{r['split_ms'][s]:>9.2f}" for s in stages))
     for when, rates in zip(("before", "after"), bandwidth):
         print(f"memory bandwidth {when} the runs (GB/s, all ranks): " + ", ".join(
-            f"{r} rank{'s' if r > 1 else ''} {rate:.1f} (x{rate / rates[rank_counts[0]]:.2f})" for r, rate in rates.items()))
+            f"{r} rank{'s' if r > 1 else ''} {rate:.1f} (x{rate / rates[rank_counts[0]]:.2f})"
+            for r, rate in rates.items()))
     Path(args.json).write_text(json.dumps({"runs": results, "memory_bandwidth_gb_s": {
         "before": {f"{r} ranks": v for r, v in bandwidth[0].items()},
         "after": {f"{r} ranks": v for r, v in bandwidth[1].items()}}}, indent=2))

@@ -71,7 +71,7 @@ class SolveStats:
 class PressureSolver:
     """GMRES + BoomerAMG for one PPE per step; owns its PETSc handles."""
 
-    def __init__(self, rtol: float, max_it: int, comm=None, reuse_setup: int = 20) -> None:
+    def __init__(self, rtol: float, max_it: int, reuse_setup: int, comm=None) -> None:
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
         opts = PETSc.Options()
         # Flexible GMRES, preconditioned on the right: it tests the true residual (a lagged AMG
@@ -94,7 +94,7 @@ class PressureSolver:
         self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
         self.rtol = self.ksp.getTolerances()[0]
         # The AMG hierarchy of one step preconditions the next ones well (particles move little):
-        # it is rebuilt every `reuse_setup` solves, when the number of unknowns changes, when the
+        # it is rebuilt every `reuse_setup` solves (`solver.amg_reuse`), when the number of unknowns changes, when the
         # iterations grow past twice those right after the last rebuild, or when a solve fails.
         self.reuse_setup = max(int(reuse_setup), 1)
         self._since_setup = 0
