@@ -48,7 +48,11 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_relax_type_coarse": "Gaussian-elimination",
     "pc_hypre_boomeramg_relax_weight_all": "1.0",
     "pc_hypre_boomeramg_measure_type": "local",
-    "pc_hypre_boomeramg_max_coarse_size": "9",
+    # Coarsening stops at <= 100 rows, solved by Gaussian elimination (on every rank): the levels
+    # below (12 and 3 rows at 40 K) cost only messages on many ranks. Measured 2026-12-13, 42 K
+    # particles, 2 ranks, three interleaved runs: Krylov 16.3 / 17.1 / 14.8 -> 15.3 / 16.2 / 13.9 ms
+    # per step, AMG set-up -0.1 to -0.4 ms, 5 iterations either way; one rank unchanged within noise.
+    "pc_hypre_boomeramg_max_coarse_size": "100",
 }
 
 
