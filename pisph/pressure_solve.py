@@ -3,8 +3,8 @@
 The only module that builds PETSc objects. Each rank hands over the rows of
 its owned unknowns, split into PETSc's diagonal and off-diagonal blocks
 (`ppe_assembly.assemble_ppe_blocks`); the matrix lives on
-`comm` (PETSc.COMM_WORLD by default), so the same call serves one rank and
-many. Options are read from the PETSc options database after our defaults
+`comm` (an mpi4py communicator, the decomposition's; PETSc.COMM_WORLD by default), so the same
+call serves one rank and many. Options are read from the PETSc options database after our defaults
 are put there, so a command-line option (`-ksp_monitor`, `-ksp_rtol`,
 `-pc_hypre_boomeramg_strong_threshold ...`) overrides them.
 """
@@ -76,7 +76,7 @@ class PressureSolver:
     """GMRES + BoomerAMG for one PPE per step; owns its PETSc handles."""
 
     def __init__(self, rtol: float, max_it: int, reuse_setup: int, comm=None) -> None:
-        self.comm = comm if comm is not None else PETSc.COMM_WORLD
+        self.comm = PETSc.Comm(comm) if comm is not None else PETSc.COMM_WORLD
         opts = PETSc.Options()
         # Flexible GMRES, preconditioned on the right: it tests the true residual (a lagged AMG
         # hierarchy made left-preconditioned GMRES look converged on a diverging dam break), and

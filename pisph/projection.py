@@ -67,7 +67,7 @@ class Projection:
         self.h = scene.h
         self.support = SUPPORT_RADIUS * self.h
         self.solver = PressureSolver(scene.solver.ksp_rtol, scene.solver.ksp_max_it,
-                                     reuse_setup=scene.solver.amg_reuse)
+                                     reuse_setup=scene.solver.amg_reuse, comm=decomposition.comm)
         self.ppe_iterations = 0  # of the step's last solve
         self.solves = 0  # PPE solves so far, and their GMRES iterations together
         self.solve_iterations = 0

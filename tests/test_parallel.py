@@ -138,3 +138,27 @@ def test_gauges_on_a_slab_cut_read_the_same_on_two_ranks_as_on_one(tmp_path):
     assert np.abs(one["probe"] - two["probe"]).max() < 1e-4
     assert np.nanmax(np.abs(one["profile_u"] - two["profile_u"])) < 1e-9
     assert np.nanmax(np.abs(one["profile_w"] - two["profile_w"])) < 1e-9
+
+
+def test_each_rank_runs_its_own_scene_on_its_own_communicator(tmp_path):
+    # Simulation(comm=MPI.COMM_SELF) on each of 2 ranks, for different numbers of steps (so different
+    # numbers of PPE solves): everything, the PETSc solve included, must stay on the rank's own
+    # communicator. Each rank's run is then the one-rank run of the same scene, the same arithmetic
+    # in the same order: the bound (1e-12 of dx, of the speed, of the pressure) is rounding only.
+    # A solve on the world communicator would pair the ranks' solves (a hang, killed by the timeout,
+    # or a 2N-unknown system whose tolerance couples both runs: differences of order ksp_rtol, 1e-6).
+    overrides = ("dx=0.0146",)
+    result = _mpirun(2, MPI_DIR / "independent_runs.py", tmp_path, "12,30", *overrides, timeout=180)
+    assert result.returncode == 0, result.stderr
+    for rank, steps in enumerate((12, 30)):
+        mine = dict(np.load(tmp_path / f"rank{rank}.npz"))
+        alone = _state(tmp_path, 1, steps, *overrides)
+        assert int(mine["ranks"]) == 1
+        order = np.argsort(mine["gid"])
+        assert np.array_equal(mine["gid"][order], alone["gid"])
+        assert float(mine["time"]) == pytest.approx(float(alone["time"]), rel=1e-12)
+        assert np.abs(mine["x"][order] - alone["x"]).max() < 1e-12 * 0.0146
+        assert np.abs(mine["z"][order] - alone["z"]).max() < 1e-12 * 0.0146
+        speed = np.hypot(alone["u"], alone["w"]).max()
+        assert np.abs(mine["u"][order] - alone["u"]).max() < 1e-12 * speed
+        assert np.abs(mine["p"][order] - alone["p"]).max() < 1e-12 * np.abs(alone["p"]).max()
