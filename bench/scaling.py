@@ -14,6 +14,13 @@ others' load (which hits 2-rank runs harder: they need both cores); all repeats 
 speed-up of 2 ranks over 1, the cost per particle-step and the resident memory per particle,
 and writes JSON. A benchmark: it never fails on a time.
 
+For every rank count R > 1 it also runs R independent one-rank tanks of N/R particles at once
+in one `mpirun -n R` (each rank its own `Simulation(comm=MPI.COMM_SELF)`, the timed steps started
+together): the same work with no communication at all, on a host as busy as the R-rank run makes
+it. Its speed-up over one rank ("ceiling") is what this host allows; the R-rank run's time over
+it is what the decomposition itself costs (halos, migration, the distributed matrix and solve,
+waiting for the slower rank).
+
 It also measures the machine's memory bandwidth on 1 and on 2 ranks at once (numpy
 `a = b + c` on 160 MiB a rank for 2 s, before the runs and after them): the stages that stream
 the matrix (the Krylov solve, the AMG set-up) can speed up no more than that on 2 ranks.
@@ -24,6 +31,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import time
@@ -34,7 +42,7 @@ sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
 
-def worker(sizes: list[int], steps: int, warmup: int, out: str) -> None:
+def worker(sizes: list[int], steps: int, warmup: int, out: str, independent: bool = False) -> None:
     from mpi4py import MPI
     import pisph
     from pisph.profiling import STAGES
@@ -42,7 +50,10 @@ def worker(sizes: list[int], steps: int, warmup: int, out: str) -> None:
     comm = MPI.COMM_WORLD
     rows = []
     for n in sizes:
-        sim = pisph.Simulation(scene_for(n))
+        if independent:  # every rank a tank of its own, n / size particles, on its own communicator
+            sim = pisph.Simulation(scene_for(n // comm.size), comm=MPI.COMM_SELF)
+        else:
+            sim = pisph.Simulation(scene_for(n))
         for _ in range(warmup):
             sim.step()
         sim.timers.reset()
@@ -53,9 +64,10 @@ def worker(sizes: list[int], steps: int, warmup: int, out: str) -> None:
         comm.Barrier()
         total = (time.perf_counter() - t0) / steps
         split = {name: comm.allreduce(1e3 * sim.timers.seconds[name] / steps, op=MPI.MAX) for name in STAGES}
-        particles = sim.decomposition.sum(sim.n_owned)
+        particles = comm.allreduce(sim.n_owned, op=MPI.SUM)
         rss = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, op=MPI.SUM)
-        rows.append({"n_particles": int(particles), "ranks": comm.size, "ms_per_step": 1e3 * total, "split_ms": split,
+        rows.append({"size": n, "n_particles": int(particles), "ranks": comm.size, "independent": independent,
+                     "ms_per_step": 1e3 * total, "split_ms": split,
                      "us_per_particle_step": 1e6 * total / particles, "bytes_per_particle": rss / particles,
                      "gmres_iterations": sim.ppe_iterations})
         sim.close()
@@ -103,6 +115,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", default=str(HERE / "scaling.json"))
     parser.add_argument("--worker", metavar="OUT")
+    parser.add_argument("--independent", action="store_true", help="worker: every rank a tank of its own")
     parser.add_argument("--bandwidth-worker", metavar="OUT")
     args = parser.parse_args()
     if args.bandwidth_worker:
@@ -110,7 +123,7 @@ def main() -> None:
         return
     sizes = [int(s) for s in args.sizes.split(",")]
     if args.worker:
-        worker(sizes, args.steps, args.warmup, args.worker)
+        worker(sizes, args.steps, args.warmup, args.worker, args.independent)
         return
     from pisph.simulation import REORDER_EVERY
     if args.steps % REORDER_EVERY:
@@ -120,30 +133,42 @@ def main() -> None:
     rank_counts = [int(r) for r in args.ranks.split(",")]
     bandwidth = [measure_bandwidth(rank_counts, env)]
     results = []
+    # (ranks, independent): the R-rank run, and R independent one-rank runs of N/R particles at once
+    configurations = [(r, False) for r in rank_counts] + [(r, True) for r in rank_counts if r > 1]
     for size in sizes:
-        runs: dict[int, list[dict]] = {}
+        runs: dict[tuple[int, bool], list[dict]] = {}
         for _ in range(max(args.repeats, 1)):
-            for ranks in rank_counts:
+            for ranks, independent in configurations:
                 out = HERE / f".scaling_{ranks}.json"
                 subprocess.run(["mpirun", "-n", str(ranks), "--oversubscribe", "--quiet", sys.executable, __file__,
                                 "--worker", str(out), "--sizes", str(size), "--steps", str(args.steps),
-                                "--warmup", str(args.warmup)], check=True, env=env)
-                runs.setdefault(ranks, []).extend(json.loads(out.read_text()))
+                                "--warmup", str(args.warmup)] + (["--independent"] if independent else []),
+                               check=True, env=env)
+                runs.setdefault((ranks, independent), []).extend(json.loads(out.read_text()))
                 out.unlink()
-        for ranks, rows in runs.items():
+        for rows in runs.values():
             best = min(rows, key=lambda r: r["ms_per_step"])
             results.append({**best, "repeats_ms": [r["ms_per_step"] for r in rows]})
     bandwidth.append(measure_bandwidth(rank_counts, env))
-    results.sort(key=lambda r: (r["ranks"], r["n_particles"]))
+    results.sort(key=lambda r: (r["independent"], r["ranks"], r["size"]))
+    best_of = {(r["size"], r["ranks"], r["independent"]): r for r in results}
     stages = list(results[0]["split_ms"])
-    print(f"{'particles':>10} {'ranks':>5} {'ms/step':>9} {'speed-up':>8} {'us/p-step':>9} {'B/particle':>10} " +
+    print(f"{'particles':>10} {'ranks':>7} {'ms/step':>9} {'speed-up':>8} {'us/p-step':>9} {'B/particle':>10} " +
           " ".join(f"{s[:9]:>9}" for s in stages))
-    serial = {r["n_particles"]: r["ms_per_step"] for r in results if r["ranks"] == 1}
+    serial = {r["size"]: r["ms_per_step"] for r in results if r["ranks"] == 1}
     for r in results:
-        speedup = serial.get(r["n_particles"], float("nan")) / r["ms_per_step"]
-        print(f"{r['n_particles']:>10} {r['ranks']:>5} {r['ms_per_step']:>9.1f} {speedup:>8.2f} "
+        speedup = serial.get(r["size"], float("nan")) / r["ms_per_step"]
+        label = f"{r['ranks']}{' ind' if r['independent'] else ''}"
+        print(f"{r['n_particles']:>10} {label:>7} {r['ms_per_step']:>9.1f} {speedup:>8.2f} "
               f"{r['us_per_particle_step']:>9.3f} {r['bytes_per_particle']:>10.0f} " +
               " ".join(f"{r['split_ms'][s]:>9.2f}" for s in stages))
+    print("'R ind': R independent one-rank tanks of N/R particles at once (no communication): their speed-up is "
+          "the host's ceiling")
+    for (size, ranks, independent), r in best_of.items():
+        if independent and (size, ranks, False) in best_of:
+            many = best_of[(size, ranks, False)]["ms_per_step"]
+            print(f"{size} particles, {ranks} ranks: {r['ms_per_step'] / many:.2f} of the ceiling "
+                  f"(the decomposition costs {many - r['ms_per_step']:.1f} ms a step)")
     for when, rates in zip(("before", "after"), bandwidth):
         print(f"memory bandwidth {when} the runs (GB/s, all ranks): " + ", ".join(
             f"{r} rank{'s' if r > 1 else ''} {rate:.1f} (x{rate / rates[rank_counts[0]]:.2f})"
@@ -151,8 +176,18 @@ def main() -> None:
     Path(args.json).write_text(json.dumps({"runs": results, "memory_bandwidth_gb_s": {
         "before": {f"{r} ranks": v for r, v in bandwidth[0].items()},
         "after": {f"{r} ranks": v for r, v in bandwidth[1].items()}}}, indent=2))
-    print("repeats (ms/step): " + "; ".join(f"{r['n_particles']} x{r['ranks']}: " +
-                                              ", ".join(f"{m:.1f}" for m in r["repeats_ms"]) for r in results))
+    print("repeats (ms/step): " + "; ".join(f"{r['n_particles']} x{r['ranks']}{' ind' if r['independent'] else ''}: "
+                                              + ", ".join(f"{m:.1f}" for m in r["repeats_ms"]) for r in results))
+    # The ratio within each round (1 rank, then R ranks, minutes apart) is less exposed to the host's
+    # drift over the whole run than the best of each.
+    for size in sizes:
+        one = best_of.get((size, 1, False))
+        for ranks in rank_counts[1:]:
+            many = best_of.get((size, ranks, False))
+            if one and many:
+                ratios = sorted(a / b for a, b in zip(one["repeats_ms"], many["repeats_ms"]))
+                print(f"{size} particles, {ranks} ranks: speed-up round by round " +
+                      ", ".join(f"{q:.2f}" for q in ratios) + f" (median {statistics.median(ratios):.2f})")
     print(f"written {args.json}")
 
 
