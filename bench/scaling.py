@@ -9,7 +9,8 @@ cost out). The rank counts of one size run one after
 the other, `--repeats` times over (1, 2, 1, 2, ...), and each keeps its fastest repeat: this
 machine is shared, and the fastest of several interleaved runs is the one least disturbed by
 others' load (which hits 2-rank runs harder: they need both cores); all repeats are in the JSON,
-`repeats_ms`. Prints the time per step, its split
+`repeats_ms`, and the speed-up of each round (the ratio of runs seconds apart, as the host's load
+drifts over minutes) with its median, `by_round`. Prints the time per step, its split
 (neighbour search, halo exchange, migration, assembly, AMG set-up, Krylov solve, rest), the
 speed-up of 2 ranks over 1, the cost per particle-step and the resident memory per particle,
 and writes JSON. A benchmark: it never fails on a time.
@@ -173,21 +174,27 @@ def main() -> None:
         print(f"memory bandwidth {when} the runs (GB/s, all ranks): " + ", ".join(
             f"{r} rank{'s' if r > 1 else ''} {rate:.1f} (x{rate / rates[rank_counts[0]]:.2f})"
             for r, rate in rates.items()))
-    Path(args.json).write_text(json.dumps({"runs": results, "memory_bandwidth_gb_s": {
-        "before": {f"{r} ranks": v for r, v in bandwidth[0].items()},
-        "after": {f"{r} ranks": v for r, v in bandwidth[1].items()}}}, indent=2))
     print("repeats (ms/step): " + "; ".join(f"{r['n_particles']} x{r['ranks']}{' ind' if r['independent'] else ''}: "
                                               + ", ".join(f"{m:.1f}" for m in r["repeats_ms"]) for r in results))
-    # The ratio within each round (1 rank, then R ranks, minutes apart) is less exposed to the host's
-    # drift over the whole run than the best of each.
+    # The ratio within each round (1 rank, then R ranks, then R independent, seconds apart) is less
+    # exposed to the host's drift over the whole run than the best of each, which may pair a 1-rank
+    # repeat from a quiet minute with R-rank repeats from a loaded one.
+    by_round = []
     for size in sizes:
         one = best_of.get((size, 1, False))
         for ranks in rank_counts[1:]:
-            many = best_of.get((size, ranks, False))
-            if one and many:
-                ratios = sorted(a / b for a, b in zip(one["repeats_ms"], many["repeats_ms"]))
-                print(f"{size} particles, {ranks} ranks: speed-up round by round " +
-                      ", ".join(f"{q:.2f}" for q in ratios) + f" (median {statistics.median(ratios):.2f})")
+            many, apart = best_of.get((size, ranks, False)), best_of.get((size, ranks, True))
+            if not (one and many and apart):
+                continue
+            speedup = [a / b for a, b in zip(one["repeats_ms"], many["repeats_ms"])]
+            ceiling = [a / b for a, b in zip(one["repeats_ms"], apart["repeats_ms"])]
+            by_round.append({"size": size, "ranks": ranks, "speedup": speedup, "ceiling": ceiling})
+            print(f"{size} particles, {ranks} ranks, round by round: speed-up " +
+                  ", ".join(f"{q:.2f}" for q in speedup) + f" (median {statistics.median(speedup):.2f}); "
+                  "ceiling " + ", ".join(f"{q:.2f}" for q in ceiling) + f" (median {statistics.median(ceiling):.2f})")
+    Path(args.json).write_text(json.dumps({"runs": results, "by_round": by_round, "memory_bandwidth_gb_s": {
+        "before": {f"{r} ranks": v for r, v in bandwidth[0].items()},
+        "after": {f"{r} ranks": v for r, v in bandwidth[1].items()}}}, indent=2))
     print(f"written {args.json}")
 
 
