@@ -28,3 +28,15 @@ def test_blow_up_is_detected():
     sim.particles.u[fluid[100]] = 1.0e3  # a particle flung at 1 km/s
     with pytest.raises(SimulationError, match="blow-up"):
         sim.step()
+
+
+def test_periodic_tank_shorter_than_the_halo_is_refused_naming_the_cause():
+    # 5 dx long (a scene may be as short as 4 dx): shorter than two neighbour radii (2 x 2.6 dx and
+    # more), a particle's neighbourhood would hold a neighbour and that neighbour's periodic image
+    # at once, two entries for one column of its PPE row.
+    scene = pisph.load_case("poiseuille", **{"tank.length": 0.005, "fluid": [
+        {"x_min": 0.0, "x_max": 0.005, "z_min": 0.0, "z_max": 0.02}]})
+    sim = pisph.Simulation(scene)
+    with pytest.raises(SimulationError, match=r"periodic tank \(0.005 m\) is shorter than the halo width") as info:
+        sim.step()
+    assert "\n" not in str(info.value)
