@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     if rank == 0:
         _plot(out)
         print(f"{scene.name}: t = {summary['time']:.4g} s in {summary['steps']} steps, "
-              f"{summary['wall_seconds']:.1f} s wall, mean PPE iterations {summary['mean_ppe_iterations']:.1f}; "
+              f"{summary['wall_seconds']:.1f} s wall, PPE iterations {summary['mean_ppe_iterations']:.1f} a step; "
               f"volume {summary['volume_final'] / summary['volume_initial'] - 1:+.2%}; output in {out}")
     sim.close()
     return 0

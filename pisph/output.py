@@ -3,8 +3,8 @@
 - `particles.h5`: one group per snapshot, `/frames/NNNNNN`, with attribute `time`
   and datasets x, z, u, w, p, rho, kind, free_surface, gid (sorted by gid);
   flushed after every snapshot so a run that fails keeps what it wrote.
-- `timeseries.csv`: one row per step (time, dt, PPE iterations, energies, volume,
-  largest speed, surge front, wall penetration).
+- `timeseries.csv`: one row per step (time, dt, PPE solves and their GMRES iterations
+  together, energies, volume, largest speed, surge front, wall penetration).
 - instruments (when the scene has any), rewritten at every snapshot and at the end:
   `gauges.csv` (eta [m] per gauge), `probes.csv` (p and p - p_hydrostatic [Pa] per probe),
   `crest.csv` (max eta and its x), `crest_envelope.csv` (max over time of eta(x)),
@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 SNAPSHOT_FIELDS = ("x", "z", "u", "w", "p", "rho", "kind", "free_surface", "gid")
-SERIES_COLUMNS = ("step", "time", "dt", "ppe_iterations", "kinetic_energy", "potential_energy", "volume",
-                  "max_speed", "front_x", "wall_penetration")
+SERIES_COLUMNS = ("step", "time", "dt", "ppe_solves", "ppe_iterations", "kinetic_energy", "potential_energy",
+                  "volume", "max_speed", "front_x", "wall_penetration")
 
 
 class OutputWriter:

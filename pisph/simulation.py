@@ -51,6 +51,7 @@ class Simulation:
         self.step_count = 0
         self.dt = 0.0
         self.history: list[dict[str, float]] = []
+        self._solves_before = (0, 0)  # the projection's PPE solves and their iterations before this step
         self._bounds = self._tank_bounds()
         # A free-surface flow released from rest in this tank cannot beat free fall from its top, ten times over.
         gravity = scene.physics.gravity
@@ -89,7 +90,9 @@ class Simulation:
 
     @property
     def ppe_iterations(self) -> int:
-        return self.projection.ppe_iterations
+        """GMRES iterations of the last step's PPE solves together (two solves a step in the
+        divergence-free schemes, one in the others)."""
+        return self.history[-1]["ppe_iterations"] if self.history else 0
 
     def run(self, t_end: float | None = None) -> dict[str, Any]:
         """Advance to `t_end` (the scene's by default), writing output; returns the summary."""
@@ -179,8 +182,11 @@ class Simulation:
         self.dt = dt
         with self.timers.stage("other"):
             self._check_state()
+            solves, iterations = self.projection.solves, self.projection.solve_iterations
             self.history.append({"step": self.step_count, "time": self.time, "dt": dt,
-                                 "ppe_iterations": self.ppe_iterations, **self.diagnostics()})
+                                 "ppe_solves": solves - self._solves_before[0],
+                                 "ppe_iterations": iterations - self._solves_before[1], **self.diagnostics()})
+            self._solves_before = (solves, iterations)
         with self.timers.stage("instruments"):
             self.instruments.sample(self.time, self.particles, self.n_owned)
         return dt

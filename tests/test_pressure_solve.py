@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+import pisph
 from pisph.kernels import CUBIC_SPLINE
 from pisph.neighbours import build_neighbour_list
 from pisph.particles import FLUID, WALL
@@ -62,3 +63,17 @@ def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_fl
             for a, b in zip(block, block_expected):
                 assert np.array_equal(a, b)
         assert blocks[1][1].size > 0  # columns of the other rank's rows
+
+
+@pytest.mark.parametrize("source,solves", [("density_invariant", 1), ("divergence_free", 2)])
+def test_the_history_counts_every_ppe_solve_of_a_step(source, solves):
+    # The paper's scheme solves one PPE a step; the divergence-free one two (the second moves the
+    # particles back to rho0). A step's row holds all of them, and the rows add up to every
+    # iteration the solver made; each solve takes at least one iteration on settling water.
+    sim = pisph.Simulation(pisph.load_case("still_water", dx=0.02, **{"solver.ppe_source": source}))
+    for _ in range(3):
+        sim.step()
+    assert [row["ppe_solves"] for row in sim.history] == [solves] * 3
+    assert sum(row["ppe_iterations"] for row in sim.history) == sim.projection.solve_iterations
+    assert all(row["ppe_iterations"] >= solves for row in sim.history)
+    assert sim.ppe_iterations == sim.history[-1]["ppe_iterations"]
