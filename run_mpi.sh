@@ -33,6 +33,9 @@ ensure_installed() {
 ensure_installed
 # Open MPI as root on a small machine.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+# vader's single-copy transfer (CMA) needs ptrace rights that many containers withhold, and large messages then
+# fail ("Read -1, expected ..., errno = 1"; e.g. harp-lab/slog-lang1#20); plain shared-memory copies work
+# everywhere. Here CMA works too (as root); bench/scaling.py runs without this setting, no difference measured.
 export OMPI_MCA_btl_vader_single_copy_mechanism=none
 if [[ "${1:-}" == "test" ]]; then
     shift
