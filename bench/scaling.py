@@ -51,8 +51,8 @@ def worker(sizes: list[int], steps: int, warmup: int, out: str, independent: boo
     comm = MPI.COMM_WORLD
     rows = []
     for n in sizes:
-        if independent:  # every rank a tank of its own, n / size particles, on its own communicator
-            sim = pisph.Simulation(scene_for(n // comm.size), comm=MPI.COMM_SELF)
+        if independent:  # every rank a tank of its own, shaped like its slab (n / size particles), on its own comm
+            sim = pisph.Simulation(scene_for(n // comm.size, aspect=2.0 / comm.size), comm=MPI.COMM_SELF)
         else:
             sim = pisph.Simulation(scene_for(n))
         for _ in range(warmup):

@@ -22,12 +22,12 @@ import pisph  # noqa: E402
 from pisph.profiling import STAGES  # noqa: E402
 
 
-def scene_for(n_fluid: int, dx: float = 0.01) -> pisph.Scene:
-    """Still water of n_fluid particles, 2:1 long, at spacing dx."""
-    depth_cells = max(int(round(math.sqrt(n_fluid / 2))), 8)
-    depth = depth_cells * dx
-    return pisph.load_case("still_water", dx=dx, **{"tank.length": 2 * depth, "tank.height": 1.2 * depth,
-                                                    "fluid": [{"x_min": 0.0, "x_max": 2 * depth, "z_min": 0.0,
+def scene_for(n_fluid: int, dx: float = 0.01, aspect: float = 2.0) -> pisph.Scene:
+    """Still water of n_fluid particles, `aspect` times as long as deep, at spacing dx."""
+    depth_cells = max(int(round(math.sqrt(n_fluid / aspect))), 8)
+    depth, length = depth_cells * dx, round(aspect * depth_cells) * dx
+    return pisph.load_case("still_water", dx=dx, **{"tank.length": length, "tank.height": 1.2 * depth,
+                                                    "fluid": [{"x_min": 0.0, "x_max": length, "z_min": 0.0,
                                                                "z_max": depth}]})
 
 

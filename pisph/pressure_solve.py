@@ -82,8 +82,11 @@ class PressureSolver:
         # hierarchy made left-preconditioned GMRES look converged on a diverging dam break), and
         # it tolerates a preconditioner that is not exactly the same operator at every application
         # (plain right-preconditioned GMRES stopped on "recursion residual far from computed").
+        # mat_no_inode: PETSc looks for runs of rows with equal columns (I-nodes) at every assembly; SPH rows
+        # have none ("not using I-node routines"), and the search cost 2.3-3.2 ms a matrix of 500 K rows
+        # (6.0 -> 3.8 ms on one rank, 12.6 -> 9.4 on two; micro-benchmark, 2026-12-13).
         defaults = {"ksp_type": "fgmres", "ksp_gmres_restart": "50", "ksp_rtol": repr(rtol), "ksp_atol": "1e-50",
-                    "ksp_max_it": str(max_it), "pc_type": "hypre", **HYPRE_DEFAULTS}
+                    "ksp_max_it": str(max_it), "pc_type": "hypre", "mat_no_inode": "true", **HYPRE_DEFAULTS}
         # The smoother options act together: PETSc applies relax_type_all before down/up, so a user's
         # relax_type_all (or any one of the group) leaves the whole group to the user.
         user_smoother = any(opts.hasName(key) and key not in _OWN_OPTIONS for key in SMOOTHER_OPTIONS)
