@@ -5,22 +5,24 @@
 Starts `mpirun -n R` for each size and rank count (this file is its own worker: `--worker`),
 which runs a few warm-up steps, then timed steps (a multiple of 20: the particles are re-sorted and
 the AMG set-up remade every 20 steps, so a shorter window may hold no set-up at all and leave its
-cost out). The rank counts of one size run one after
-the other, `--repeats` times over (1, 2, 1, 2, ...), and each keeps its fastest repeat: this
+cost out). The configurations of one size run one after the other, `--repeats` times over
+(1 rank, 2 ranks, 2 independent, 1 rank, ...), and each keeps its fastest repeat: this
 machine is shared, and the fastest of several interleaved runs is the one least disturbed by
 others' load (which hits 2-rank runs harder: they need both cores); all repeats are in the JSON,
-`repeats_ms`, and the speed-up of each round (the ratio of runs seconds apart, as the host's load
-drifts over minutes) with its median, `by_round`. Prints the time per step, its split
+`repeats_ms`, and, round by round (runs seconds apart, while the host's load drifts over
+minutes), the speed-up, the ceiling and the fraction of it, with their medians, `by_round`.
+Prints the time per step, its split
 (neighbour search, halo exchange, migration, assembly, AMG set-up, Krylov solve, rest), the
 speed-up of 2 ranks over 1, the cost per particle-step and the resident memory per particle,
 and writes JSON. A benchmark: it never fails on a time.
 
-For every rank count R > 1 it also runs R independent one-rank tanks of N/R particles at once
-in one `mpirun -n R` (each rank its own `Simulation(comm=MPI.COMM_SELF)`, the timed steps started
-together): the same work with no communication at all, on a host as busy as the R-rank run makes
-it. Its speed-up over one rank ("ceiling") is what this host allows; the R-rank run's time over
-it is what the decomposition itself costs (halos, migration, the distributed matrix and solve,
-waiting for the slower rank).
+For every rank count R > 1 it also runs R independent one-rank tanks at once in one `mpirun -n R`
+(each rank its own `Simulation(comm=MPI.COMM_SELF)`, the timed steps started together), each
+shaped like a rank's slab (the full depth, 1/R of the length: N/R fluid particles, but side walls
+of its own, 0.5-3 % more particles in all): the slab's work with no communication at all, on a
+host as busy as the R-rank run makes it. Its speed-up over one rank ("ceiling") is what this host
+allows; the ceiling run's time over the R-rank run's ("fraction") shows what the decomposition
+itself costs (halos, migration, the distributed matrix and solve, waiting for the slower rank).
 
 It also measures the machine's memory bandwidth on 1 and on 2 ranks at once (numpy
 `a = b + c` on 160 MiB a rank for 2 s, before the runs and after them): the stages that stream
@@ -163,12 +165,12 @@ def main() -> None:
         print(f"{r['n_particles']:>10} {label:>7} {r['ms_per_step']:>9.1f} {speedup:>8.2f} "
               f"{r['us_per_particle_step']:>9.3f} {r['bytes_per_particle']:>10.0f} " +
               " ".join(f"{r['split_ms'][s]:>9.2f}" for s in stages))
-    print("'R ind': R independent one-rank tanks of N/R particles at once (no communication): their speed-up is "
-          "the host's ceiling")
+    print("'R ind': R independent one-rank tanks shaped like the slabs, at once (no communication): their speed-up "
+          "is the host's ceiling")
     for (size, ranks, independent), r in best_of.items():
         if independent and (size, ranks, False) in best_of:
             many = best_of[(size, ranks, False)]["ms_per_step"]
-            print(f"{size} particles, {ranks} ranks: {r['ms_per_step'] / many:.2f} of the ceiling "
+            print(f"{size} particles, {ranks} ranks, best of each: {r['ms_per_step'] / many:.2f} of the ceiling "
                   f"(the decomposition costs {many - r['ms_per_step']:.1f} ms a step)")
     for when, rates in zip(("before", "after"), bandwidth):
         print(f"memory bandwidth {when} the runs (GB/s, all ranks): " + ", ".join(
@@ -182,16 +184,20 @@ def main() -> None:
     by_round = []
     for size in sizes:
         one = best_of.get((size, 1, False))
-        for ranks in rank_counts[1:]:
+        for ranks in (r for r in rank_counts if r > 1):
             many, apart = best_of.get((size, ranks, False)), best_of.get((size, ranks, True))
             if not (one and many and apart):
                 continue
-            speedup = [a / b for a, b in zip(one["repeats_ms"], many["repeats_ms"])]
-            ceiling = [a / b for a, b in zip(one["repeats_ms"], apart["repeats_ms"])]
-            by_round.append({"size": size, "ranks": ranks, "speedup": speedup, "ceiling": ceiling})
-            print(f"{size} particles, {ranks} ranks, round by round: speed-up " +
-                  ", ".join(f"{q:.2f}" for q in speedup) + f" (median {statistics.median(speedup):.2f}); "
-                  "ceiling " + ", ".join(f"{q:.2f}" for q in ceiling) + f" (median {statistics.median(ceiling):.2f})")
+            series = {"speedup": [a / b for a, b in zip(one["repeats_ms"], many["repeats_ms"], strict=True)],
+                      "ceiling": [a / b for a, b in zip(one["repeats_ms"], apart["repeats_ms"], strict=True)],
+                      "fraction": [a / b for a, b in zip(apart["repeats_ms"], many["repeats_ms"], strict=True)]}
+            row = {"size": size, "ranks": ranks}
+            for name, values in series.items():
+                row[name], row[f"{name}_median"] = values, statistics.median(values)
+            by_round.append(row)
+            print(f"{size} particles, {ranks} ranks, round by round: " + "; ".join(
+                f"{name} " + ", ".join(f"{q:.2f}" for q in values) + f" (median {row[name + '_median']:.2f})"
+                for name, values in series.items()))
     Path(args.json).write_text(json.dumps({"runs": results, "by_round": by_round, "memory_bandwidth_gb_s": {
         "before": {f"{r} ranks": v for r, v in bandwidth[0].items()},
         "after": {f"{r} ranks": v for r, v in bandwidth[1].items()}}}, indent=2))

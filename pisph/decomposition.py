@@ -208,7 +208,7 @@ class Decomposition:
             lo, hi = max(lo, 0.0), min(hi, self.period)
         if hi - lo < width and np.isfinite(hi - lo):
             from .errors import SimulationError
-            if self.serial:  # periodic: a particle would meet another one and its image at once
+            if self.period and self.period < width:  # a particle would meet another one and its image at once
                 raise SimulationError(f"the periodic tank ({self.period:.4g} m) is shorter than the halo width "
                                       f"{width:.4g} m (twice the neighbour radius); lengthen it or use a finer dx")
             raise SimulationError(f"rank {self.rank}: slab [{lo:.4g}, {hi:.4g}) is narrower than the halo "

@@ -36,7 +36,11 @@ REBALANCE_EVERY = 50  # steps between checks of the slab balance
 
 
 class Simulation:
-    """A scene's particles advanced in time. `output_dir=None` writes no files."""
+    """A scene's particles advanced in time. `output_dir=None` writes no files.
+
+    `comm` (an mpi4py communicator, MPI.COMM_WORLD by default) holds the ranks that share this
+    scene; `MPI.COMM_SELF` makes every rank run a scene of its own (each is then rank 0 of its
+    communicator and writes output: give each its own `output_dir`)."""
 
     def __init__(self, scene: Scene, output_dir: str | Path | None = None, comm=None) -> None:
         self.scene = scene

@@ -18,8 +18,11 @@ pytestmark = pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs Op
 
 
 def _mpirun(ranks, *args, timeout=600):
+    """Run under mpirun, which ends the job itself after `timeout` seconds (MPIEXEC_TIMEOUT; killing
+    mpirun from here would leave its ranks spinning in a collective call, in their own process group)."""
     command = ["mpirun", "-n", str(ranks), "--oversubscribe", "--quiet", sys.executable, *map(str, args)]
-    return subprocess.run(command, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=timeout)
+    env = {**ENV, "MPIEXEC_TIMEOUT": str(int(timeout))}
+    return subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout + 30)
 
 
 def _state(tmp_path, ranks, steps, *overrides):
@@ -161,4 +164,5 @@ def test_each_rank_runs_its_own_scene_on_its_own_communicator(tmp_path):
         assert np.abs(mine["z"][order] - alone["z"]).max() < 1e-12 * 0.0146
         speed = np.hypot(alone["u"], alone["w"]).max()
         assert np.abs(mine["u"][order] - alone["u"]).max() < 1e-12 * speed
+        assert np.abs(mine["w"][order] - alone["w"]).max() < 1e-12 * speed
         assert np.abs(mine["p"][order] - alone["p"]).max() < 1e-12 * np.abs(alone["p"]).max()
