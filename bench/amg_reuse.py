@@ -38,13 +38,12 @@ def measure(name: str, reuse: int, steps: int, warmup: int = 3) -> dict:
     for _ in range(warmup):
         sim.step()
     sim.timers.reset()
-    solves, iterations = sim.projection.solves, sim.projection.solve_iterations
     t0 = time.perf_counter()
     for _ in range(steps):
         sim.step()
     total = time.perf_counter() - t0
-    solves = sim.projection.solves - solves
-    iterations = sim.projection.solve_iterations - iterations
+    solves = sum(row["ppe_solves"] for row in sim.history[-steps:])
+    iterations = sum(row["ppe_iterations"] for row in sim.history[-steps:])
     seconds = dict(sim.timers.seconds)
     sim.close()
     return {"scene": name, "amg_reuse": reuse, "ms_per_step": 1e3 * total / steps,

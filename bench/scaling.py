@@ -158,9 +158,9 @@ def main() -> None:
     stages = list(results[0]["split_ms"])
     print(f"{'particles':>10} {'ranks':>7} {'ms/step':>9} {'speed-up':>8} {'us/p-step':>9} {'B/particle':>10} " +
           " ".join(f"{s[:9]:>9}" for s in stages))
-    serial = {r["size"]: r["ms_per_step"] for r in results if r["ranks"] == 1}
     for r in results:
-        speedup = serial.get(r["size"], float("nan")) / r["ms_per_step"]
+        one = best_of.get((r["size"], 1, False))
+        speedup = (one["ms_per_step"] if one else float("nan")) / r["ms_per_step"]
         label = f"{r['ranks']}{' ind' if r['independent'] else ''}"
         print(f"{r['n_particles']:>10} {label:>7} {r['ms_per_step']:>9.1f} {speedup:>8.2f} "
               f"{r['us_per_particle_step']:>9.3f} {r['bytes_per_particle']:>10.0f} " +
