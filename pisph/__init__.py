@@ -13,10 +13,11 @@ from __future__ import annotations
 
 from .cases import list_cases, load_case
 from .errors import SceneError, SimulationError
-from .scene import FluidBlock, Output, Physics, Scene, Shifting, Solver, Tank
+from .scene import FluidBlock, Output, Physics, Scene, Solver, Tank
+from .schemes import SCHEMES, Scheme, get_scheme
 
-__all__ = ["Scene", "Tank", "FluidBlock", "Physics", "Solver", "Shifting", "Output", "Simulation", "load_case",
-           "list_cases", "SceneError", "SimulationError"]
+__all__ = ["Scene", "Tank", "FluidBlock", "Physics", "Solver", "Output", "Scheme", "SCHEMES", "get_scheme",
+           "Simulation", "load_case", "list_cases", "SceneError", "SimulationError"]
 __version__ = "0.1.0"
 
 

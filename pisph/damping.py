@@ -26,9 +26,9 @@ from .scene import Damping
 class DampingZone:
     """The damping of one scene's zone, applied to the owned fluid particles."""
 
-    def __init__(self, damping: Damping, tank_length: float, depth: float, gravity: float) -> None:
+    def __init__(self, damping: Damping, tank_end: float, depth: float, gravity: float) -> None:
         self.damping = damping
-        self.start = tank_length - damping.length
+        self.start = tank_end - damping.length
         self.rate = damping.beta * math.sqrt(gravity / depth) if gravity > 0 else damping.beta
 
     def factor(self, x: np.ndarray, dt: float) -> np.ndarray:

@@ -16,7 +16,7 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
     Surge front: largest x of a fluid particle with density >= 0.5 rho0, which leaves out
     isolated spray.
     Wall penetration: how far the deepest fluid particle is past a wall line (x = 0 and
-    x = tank length unless periodic, z = 0, z = height under a lid); the first wall particles
+    x = the tank's ends unless periodic, the floor, z = height under a lid); the first wall particles
     sit dx/2 behind the line, and the run stops when a particle gets past them.
     """
     sl = slice(0, n_owned)
@@ -31,9 +31,9 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
     x = p.x[sl][fluid]
     depth = 0.0
     if m.size:
-        depth = float(-z.min())
+        depth = float(np.max(tank.floor_at(x) - z))
         if not tank.periodic:
-            depth = max(depth, float(-x.min()), float(x.max() - tank.length))
+            depth = max(depth, float(tank.x_min - x.min()), float(x.max() - tank.x_max))
         if tank.lid:
             depth = max(depth, float(z.max() - tank.height))
     front = float(x[connected].max()) if connected.any() else -np.inf

@@ -70,7 +70,7 @@ class InstrumentSet:
         self.crest_x = np.zeros(0)
         self.envelope = np.zeros(0)
         if self.spec.crest is not None:
-            x_max = tank.length if self.spec.crest.x_max < 0 else self.spec.crest.x_max
+            x_max = tank.x_max if self.spec.crest.x_max < 0 else self.spec.crest.x_max
             count = int(np.floor((x_max - self.spec.crest.x_min) / scene.dx + 1e-9)) + 1
             self.crest_x = self.spec.crest.x_min + scene.dx * np.arange(count)
             self.envelope = np.full(count, -np.inf)

@@ -135,8 +135,10 @@ def _floored_inverse(m11, m12, m22, floor):
 
 
 @njit(cache=True)
-def pressure_gradient_corrected(offsets, indices, x, z, p, mass, rho, kind, h, kernel, n_out, min_eigenvalue):
-    """(1/rho_a) L_a sum_b V_b (P_b - P_a) grad_a W_ab, for fluid particles a < n_out.
+def pressure_gradient_corrected(offsets, indices, x, z, p, volume, coefficient, kind, h, kernel, n_out,
+                                min_eigenvalue):
+    """c_a L_a sum_b V_b (P_b - P_a) grad_a W_ab, for fluid particles a < n_out: (1/rho) grad P with the
+    coefficient c = 1/rho (or the PPE's variable coefficient), V_b = m_b / rho_b the volume.
 
     L_a = M_a^-1, M_a = sum_b V_b (r_b - r_a) (x) grad_a W_ab (Bonet & Lok 1999): exact for
     a linear pressure, also where the support is truncated (free surface, walls), which is
@@ -159,15 +161,15 @@ def pressure_gradient_corrected(offsets, indices, x, z, p, mass, rho, kind, h, k
             dw = kernel_derivative(r, h, kernel)
             if dw == 0.0:
                 continue
-            f = mass[b] / rho[b] * dw / r
+            f = volume[b] * dw / r
             sx += f * (p[b] - p[a]) * rx
             sz += f * (p[b] - p[a]) * rz
             m11 -= f * rx * rx
             m12 -= f * rx * rz
             m22 -= f * rz * rz
         l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
-        gx[a] = (l11 * sx + l12 * sz) / rho[a]
-        gz[a] = (l12 * sx + l22 * sz) / rho[a]
+        gx[a] = (l11 * sx + l12 * sz) * coefficient[a]
+        gz[a] = (l12 * sx + l22 * sz) * coefficient[a]
     return gx, gz
 
 

@@ -50,16 +50,20 @@ from .particles import FLUID
 
 
 @njit(cache=True, inline="always")
-def _pair(x, z, mass, rho, a, b, h, kernel, eta2):
-    """(rx, rz, r, dW/dr, k_ab) of the pair (a, b), r = r_a - r_b; k_ab of Eq. (20), 0 outside the support."""
+def _pair(x, z, volume, coefficient, a, b, h, kernel, eta2):
+    """(rx, rz, r, dW/dr, k_ab) of the pair (a, b), r = r_a - r_b; k_ab of Eq. (20), 0 outside the support.
+
+    k_ab = -V_b 2 c_ab (r . grad W)/(r^2 + eta^2), c_ab = 2 c_a c_b / (c_a + c_b) the harmonic mean of the
+    coefficients (the flux form of a jump in c); with c = 1/rho this is Eq. (20)'s m_b 8/(rho_a + rho_b)^2."""
     rx = x[a] - x[b]
     rz = z[a] - z[b]
     dist = math.sqrt(rx * rx + rz * rz)
     dw = kernel_derivative(dist, h, kernel)
     if dw == 0.0:
         return rx, rz, dist, dw, 0.0
-    rab = rho[a] + rho[b]
-    return rx, rz, dist, dw, -mass[b] * 8.0 / (rab * rab) * dist * dw / (dist * dist + eta2)
+    ca = coefficient[a]
+    cb = coefficient[b]
+    return rx, rz, dist, dw, -volume[b] * 4.0 * ca * cb / (ca + cb) * dist * dw / (dist * dist + eta2)
 
 
 @njit(cache=True)
@@ -74,7 +78,7 @@ def _add(cols, vals, start, pos, col, value):
 
 
 @njit(cache=True, inline="always")
-def _row(a, offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant, source, h,
+def _row(a, offsets, indices, x, z, volume, coefficient, kind, free_surface, row_of, weight_sum, wall_constant, source, h,
          kernel, moment_floor, cols, vals, start):
     """Row of particle a written at cols/vals[start:], sorted by column; (end, right-hand side)."""
     eta2 = (0.1 * h) ** 2
@@ -95,12 +99,12 @@ def _row(a, offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weigh
         m11 = m12 = m22 = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
-            rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
+            rx, rz, dist, dw, coef = _pair(x, z, volume, coefficient, a, b, h, kernel, eta2)
             if dw == 0.0:
                 continue
             mx += coef * rx
             mz += coef * rz
-            f = mass[b] / rho[b] * dw / dist
+            f = volume[b] * dw / dist
             m11 -= f * rx * rx
             m12 -= f * rx * rz
             m22 -= f * rz * rz
@@ -112,14 +116,14 @@ def _row(a, offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weigh
             b = indices[k]
             if (kind[b] == FLUID) != (sweep == 0):
                 continue
-            rx, rz, dist, dw, coef = _pair(x, z, mass, rho, a, b, h, kernel, eta2)
+            rx, rz, dist, dw, coef = _pair(x, z, volume, coefficient, a, b, h, kernel, eta2)
             if dw == 0.0:
                 continue
             scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
             if moment_floor >= 0.0:
                 gx = dw * rx / dist
                 gz = dw * rz / dist
-                coef += mass[b] / rho[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
+                coef += volume[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
             vals[start] += coef
             if sweep == 0:
                 if not free_surface[b]:
@@ -177,7 +181,7 @@ def _row_bound(offsets, indices, kind, unknown_particles):
 
 
 @njit(cache=True)
-def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, row_of, weight_sum, wall_constant,
+def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_surface, row_of, weight_sum, wall_constant,
                         source, unknown_particles, h, kernel, moment_floor, first_row, index_sample):
     """The PPE rows of this rank (global rows first_row ... first_row + n_rows - 1), written straight
     into PETSc's two blocks: the diagonal block, columns made local, and the off-diagonal block,
@@ -186,6 +190,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, r
     diagonal block is the whole matrix in CSR form. (Splitting global CSR rows afterwards cost 5-10 ms
     a solve on 2 ranks at 160 K particles.)
 
+    volume[b]: V_b = m_b / rho_b; coefficient[b]: c_b of the operator div(c grad P) (1/rho, or
+    1/(rho (1 + dt a)) with a point-implicit drag a), so a variable-coefficient PPE needs no new kernel.
     unknown_particles: local indices of the owned fluid particles, in row order.
     row_of[b]: global row of fluid particle b (owned or halo).
     weight_sum[s], wall_constant[s]: of the wall condition of solid particle s
@@ -208,7 +214,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, mass, rho, kind, free_surface, r
     d = 0
     o = 0
     for r in range(n_rows):
-        end, rhs[r] = _row(unknown_particles[r], offsets, indices, x, z, mass, rho, kind, free_surface, row_of,
+        end, rhs[r] = _row(unknown_particles[r], offsets, indices, x, z, volume, coefficient, kind, free_surface, row_of,
                            weight_sum, wall_constant, source, h, kernel, moment_floor, row_cols, row_vals, 0)
         for q in range(end):  # sorted: columns below first_row, then this rank's, then above
             c = row_cols[q]

@@ -15,8 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import SceneError
 from .kernels import KERNEL_IDS
+from .schemes import DEFAULT_SCHEME, Scheme, get_scheme
 from .wave_maker import THEORIES
 
 # h/dx: below 1.0 the kernel sees too few neighbours; at 2.0 the dam-break surge tip went
@@ -26,12 +29,6 @@ H_FACTOR_RANGE = (1.0, 1.8)
 # dam break gained kinetic energy (1.07 x its initial potential energy at 0.05, 0.79 at 0.075,
 # 0.66 from 0.1 to 0.5, 20 particles across, t = 0.4 s).
 COURANT_RANGE = (0.1, 0.5)
-PPE_SOURCES = ("density_invariant", "divergence_free")
-PRESSURE_GRADIENTS = ("corrected", "symmetric")
-LAPLACIANS = ("standard", "corrected")
-FREE_SURFACE_DETECTIONS = ("density", "density_or_umbrella")
-POSITION_UPDATES = ("trapezoid", "projected")
-PPE_POSITIONS = ("predicted", "start", "filtered")
 WAVE_MAKERS = ("solitary",)
 DAMPING_PROFILES = ("smooth", "paper")
 GAUGE_METHODS = ("column", "nearest_surface")
@@ -55,21 +52,140 @@ def _in_range(value: float, low: float, high: float, key: str, *, open_low: bool
 
 
 @dataclass(frozen=True)
-class Tank:
-    """Rectangular tank [0, length] x [0, height]: a floor, walls left and right, open top.
+class FloorPiece:
+    """A horizontal piece of the floor at height z, from the end of the piece before it (or the tank's
+    start) to x_max. Pieces at different heights meet in a vertical step."""
 
-    periodic: no side walls; what leaves at x = length comes back at x = 0 (a channel).
-    lid: a wall on top as well (a closed channel or box).
+    x_max: float
+    z: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.x_max) and math.isfinite(self.z)):
+            raise SceneError(f"tank.floor: x_max and z must be finite numbers, got {self.x_max!r}, {self.z!r}")
+
+
+@dataclass(frozen=True)
+class Tank:
+    """A tank [x_min, x_min + length] x [floor, height]: a floor, walls left and right, open top.
+
+    floor: horizontal pieces at different heights (empty: a flat floor at z = 0); the last one ends at
+    the tank's end. periodic: no side walls; what leaves at the end comes back at the start (a channel).
+    lid: a wall at z = height as well (a closed channel or box).
     """
 
     length: float
     height: float
     periodic: bool = False
     lid: bool = False
+    x_min: float = 0.0  # where the tank starts [m]
+    floor: tuple[FloorPiece, ...] = ()
 
     def __post_init__(self) -> None:
         _positive(self.length, "tank.length")
         _positive(self.height, "tank.height")
+        if not math.isfinite(self.x_min):
+            raise SceneError(f"tank.x_min: must be a finite number, got {self.x_min!r}")
+        if self.periodic and self.x_min != 0.0:
+            raise SceneError(f"tank.x_min: a periodic tank starts at 0, got {self.x_min!r}")
+        ends = [self.x_min] + [piece.x_max for piece in self.floor]
+        for k, piece in enumerate(self.floor):
+            if not piece.x_max > ends[k]:
+                raise SceneError(f"tank.floor[{k}].x_max: {piece.x_max} must exceed where the piece starts ({ends[k]})")
+            if not piece.z < self.height:
+                raise SceneError(f"tank.floor[{k}].z: {piece.z} must be below the tank height ({self.height})")
+        if self.floor and abs(self.floor[-1].x_max - self.x_max) > 1e-9 * max(1.0, abs(self.x_max)):
+            raise SceneError(f"tank.floor[{len(self.floor) - 1}].x_max: the last piece must end at the tank's end "
+                             f"({self.x_max}), got {self.floor[-1].x_max}")
+        if self.periodic and len({piece.z for piece in self.floor}) > 1:
+            raise SceneError("tank.floor: a periodic tank needs a flat floor")
+
+    @property
+    def x_max(self) -> float:
+        return self.x_min + self.length
+
+    @property
+    def floor_pieces(self) -> tuple[FloorPiece, ...]:
+        return self.floor or (FloorPiece(self.x_max, 0.0),)
+
+    @property
+    def bottom(self) -> float:
+        """The lowest floor height [m]."""
+        return min(piece.z for piece in self.floor_pieces)
+
+    def floor_at(self, x) -> Any:
+        """Floor height at x (array or number); at a step, the piece that ends there."""
+        pieces = self.floor_pieces
+        ends = np.array([piece.x_max for piece in pieces])
+        heights = np.array([piece.z for piece in pieces])
+        k = np.clip(np.searchsorted(ends, np.asarray(x, dtype=float), side="left"), 0, len(pieces) - 1)
+        return heights[k]
+
+
+@dataclass(frozen=True)
+class Region:
+    """A rectangle (x_min, x_max, z_min, z_max) or a polygon (`points`, [[x, z], ...], either orientation)."""
+
+    x_min: float | None = None
+    x_max: float | None = None
+    z_min: float | None = None
+    z_max: float | None = None
+    points: tuple[tuple[float, ...], ...] = ()
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        box = (self.x_min, self.x_max, self.z_min, self.z_max)
+        what = f"region {self.name}" if self.name else "region"
+        if self.points:
+            if any(v is not None for v in box):
+                raise SceneError(f"{what}: give either x_min/x_max/z_min/z_max or points, not both")
+            if len(self.points) < 3 or any(len(p) != 2 or not all(math.isfinite(c) for c in p) for p in self.points):
+                raise SceneError(f"{what}: points must be three or more [x, z] pairs of finite numbers")
+            if abs(self.signed_area) <= 0.0:
+                raise SceneError(f"{what}: the polygon has no area")
+        else:
+            if any(v is None or not math.isfinite(v) for v in box):
+                raise SceneError(f"{what}: a rectangle needs finite x_min, x_max, z_min and z_max")
+            if not (self.x_max > self.x_min and self.z_max > self.z_min):
+                raise SceneError(f"{what}: x_max must exceed x_min and z_max z_min, got x[{self.x_min}, {self.x_max}] "
+                                 f"z[{self.z_min}, {self.z_max}]")
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """(k, 2) corners, counter-clockwise."""
+        if self.points:
+            corners = np.array(self.points, dtype=float)
+        else:
+            corners = np.array([[self.x_min, self.z_min], [self.x_max, self.z_min], [self.x_max, self.z_max],
+                                [self.x_min, self.z_max]])
+        if _signed_area(corners) < 0:
+            corners = corners[::-1].copy()
+        return corners
+
+    @property
+    def signed_area(self) -> float:
+        return _signed_area(np.array(self.points, dtype=float)) if self.points else \
+            (self.x_max - self.x_min) * (self.z_max - self.z_min)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        v = self.vertices
+        return float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max())
+
+    def contains(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Which points lie inside (even-odd rule; points exactly on an edge may fall either way)."""
+        v = self.vertices
+        x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
+        inside = np.zeros(x.shape, bool)
+        for (x0, z0), (x1, z1) in zip(v, np.roll(v, -1, axis=0)):
+            crosses = (z0 > z) != (z1 > z)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                at = x0 + (z - z0) * (x1 - x0) / (z1 - z0)
+            inside ^= crosses & (x < at)
+        return inside
+
+
+def _signed_area(corners: np.ndarray) -> float:
+    x, z = corners[:, 0], corners[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z))
 
 
 @dataclass(frozen=True)
@@ -106,93 +222,20 @@ class Physics:
 
 @dataclass(frozen=True)
 class Solver:
-    """Pressure Poisson equation and free-surface options (METHOD sections 2 and 4; `projection.py`)."""
+    """Overrides of the scheme's tuning values (`schemes.TUNING_DOC`); None keeps the scheme's value. A value
+    the scene's scheme does not read is refused (`schemes.Scheme.tuned`)."""
 
-    ppe_source: str = "density_invariant"  # the paper's Eq. (10); or "divergence_free"
-    # Fraction of the density error the density-invariant source asks to remove in one step: 1 is the
-    # paper's Eq. (10); < 1 under-relaxes it (`Projection.advance`, measured stability window there).
-    density_relaxation: float = 1.0
-    # Positions at which the PPE operators, the wall pressure and the pressure gradient are evaluated
-    # (`Projection._operator_positions`): "predicted" r* (the paper), "start" r_n, or "filtered"
-    # r_n + noise_damping (u* - <u*>) dt, <u*> the kernel average of the predicted velocity.
-    ppe_positions: str = "predicted"
-    noise_damping: float = 2.0  # with ppe_positions = "filtered"
-    density_correction: bool = True  # with divergence_free: second solve moving particles back to rho0
-    pressure_gradient: str = "corrected"  # renormalised difference form; "symmetric" is the paper's Eq. (17)
-    # PPE Laplacian (`ppe_assembly.py`): "standard" is the paper's Eq. (20); "corrected" adds the first-moment
-    # correction that makes it exact for a linear pressure on disordered particles (the hydrostatic field).
-    laplacian: str = "standard"
-    # Floor on the eigenvalues of the renormalisation matrix of the corrected gradient. 0.4 keeps the top
-    # layer of a lattice exact (its eigenvalues are 0.50 and 0.77), so still water stays hydrostatic; 1.0
-    # never amplifies a truncated support, which keeps violent flows (surge, impact) from gaining energy.
-    gradient_eigenvalue_floor: float = 0.4
-    free_surface_ratio: float = 0.95  # rho*/rho0 below this marks a surface particle
-    # "density" is the paper's test (rho* < free_surface_ratio rho0); "density_or_umbrella" also flags a particle
-    # with no neighbour over it (`free_surface.open_umbrella`: the density test misses the top of a large crest).
-    free_surface_detection: str = "density"
-    ksp_rtol: float = 1.0e-8
-    ksp_max_it: int = 500
-    # Solves that share one BoomerAMG set-up (1: a new set-up every solve). A set-up is also made when the
-    # iterations grow past twice (or 3 more than) those after the last one, when a solve fails, when the
-    # number of unknowns changes, and after every spatial re-sort (every 20 steps, and after any migration):
-    # with one solve a step any value >= 20 is the same. 20 against 10 (`bench/amg_reuse.py`, 1 rank,
-    # 2026-12-13, two runs): still water 164 K (1 solve a step) set-up 20.3 -> 12.8 ms per step, Krylov
-    # 98 -> 101, 5.40 -> 5.53 iterations, the whole step within noise (-1.5 % / +4.7 %); solitary_flat
-    # (2 solves) set-up 4.75 -> 2.40, 5.00 iterations both, step -2 % / -9 %; dam_break (2 solves, its
-    # growing iterations trigger set-ups) 9.8 -> 10.6 iterations, step -11 % / -4 %. The solution is the
-    # same to ksp_rtol either way.
-    amg_reuse: int = 20
-    # Weight of the impact term rho (v_n / dt) d of the wall pressure (`wall_pressure.py`), in [0, 1] for every
-    # fluid particle; negative: automatic (`Projection._impact_weights`: 1 for every fluid particle with the
-    # divergence-free source, only for free-surface particles with the density-invariant one).
-    wall_impact: float = -1.0
-    # Position update: "trapezoid" is the paper's Eq. (13), r += (u_n + u_{n+1}) dt / 2; "projected" is
-    # r += u_{n+1} dt, the positions at which the density-invariant PPE made rho = rho0.
-    position_update: str = "trapezoid"
+    ksp_rtol: float | None = None
+    ksp_max_it: int | None = None
+    amg_reuse: int | None = None
+    free_surface_ratio: float | None = None
+    density_relaxation: float | None = None
+    noise_damping: float | None = None
+    shifting_coefficient: float | None = None
+    shifting_max_fraction: float | None = None
 
-    def __post_init__(self) -> None:
-        _one_of(self.ppe_source, PPE_SOURCES, "solver.ppe_source")
-        _one_of(self.position_update, POSITION_UPDATES, "solver.position_update")
-        _one_of(self.ppe_positions, PPE_POSITIONS, "solver.ppe_positions")
-        _in_range(self.noise_damping, 0.0, 8.0, "solver.noise_damping")  # measured up to 4; 8: untested headroom
-        _in_range(self.density_relaxation, 0.0, 1.0, "solver.density_relaxation", open_low=True)
-        if self.density_relaxation != 1.0 and self.ppe_source != "density_invariant":
-            raise SceneError("solver.density_relaxation: applies to ppe_source = 'density_invariant' only")
-        if self.ppe_positions != "predicted" and self.position_update != "projected":
-            # shallow-water analysis of the step: |amplification| = sqrt(1 + (omega dt)^2 / 2) per step
-            raise SceneError(f"solver.ppe_positions = {self.ppe_positions!r} needs solver.position_update = "
-                             f"'projected' (with the trapezoid update every wave grows)")
-        _one_of(self.pressure_gradient, PRESSURE_GRADIENTS, "solver.pressure_gradient")
-        _one_of(self.laplacian, LAPLACIANS, "solver.laplacian")
-        if self.laplacian == "corrected" and self.pressure_gradient != "corrected":
-            raise SceneError("solver.laplacian = 'corrected' needs solver.pressure_gradient = 'corrected' (its "
-                             "correction is that gradient's renormalisation)")
-        _in_range(self.gradient_eigenvalue_floor, 0.1, 1.0, "solver.gradient_eigenvalue_floor")
-        _in_range(self.free_surface_ratio, 0.5, 1.0, "solver.free_surface_ratio", open_low=True)
-        _one_of(self.free_surface_detection, FREE_SURFACE_DETECTIONS, "solver.free_surface_detection")
-        _in_range(self.ksp_rtol, 0.0, 1.0e-2, "solver.ksp_rtol", open_low=True)
-        if not (math.isfinite(self.wall_impact) and self.wall_impact <= 1.0):
-            raise SceneError(f"solver.wall_impact: must be in [0, 1] (or negative for automatic), got {self.wall_impact!r}")
-        if not (isinstance(self.ksp_max_it, int) and self.ksp_max_it >= 1):
-            raise SceneError(f"solver.ksp_max_it: must be a positive integer, got {self.ksp_max_it!r}")
-        if not (isinstance(self.amg_reuse, int) and 1 <= self.amg_reuse <= 1000):
-            raise SceneError(f"solver.amg_reuse: must be an integer in [1, 1000], got {self.amg_reuse!r}")
-
-
-@dataclass(frozen=True)
-class Shifting:
-    """Fickian particle shifting (Lind et al. 2012; D = A h |u| dt, Skillen et al. 2013)."""
-
-    enabled: bool = False
-    coefficient: float = 2.0  # A
-    max_fraction: float = 0.2  # |shift| capped at this fraction of dx
-    reference_speed: float = 0.0  # U_ref [m/s]: D uses max(|u|, U_ref), so slow fluid is shifted too
-
-    def __post_init__(self) -> None:
-        _in_range(self.coefficient, 0.0, 10.0, "shifting.coefficient", open_low=True)
-        _in_range(self.max_fraction, 0.0, 1.0, "shifting.max_fraction", open_low=True)
-        if not (math.isfinite(self.reference_speed) and self.reference_speed >= 0):
-            raise SceneError(f"shifting.reference_speed: must be >= 0, got {self.reference_speed!r}")
+    def overrides(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if getattr(self, f.name) is not None}
 
 
 @dataclass(frozen=True)
@@ -341,14 +384,18 @@ class Scene:
     dx: float  # particle spacing
     t_end: float
     tank: Tank
-    fluid: tuple[FluidBlock, ...]
+    fluid: tuple[FluidBlock, ...] = ()  # rectangles of water
+    water_level: float | None = None  # still-water level [m]: water everywhere below it that is not solid
+    blocks: tuple[Region, ...] = ()  # solid blocks on or above the floor
+    porous: tuple[Region, ...] = ()  # porous zones; they may overlap the water
     h_factor: float = 1.3  # h / dx
     kernel: str = "cubic_spline"
     courant: float = 0.2  # dt <= courant * h / max|u|
     dt_max: float = 0.01
     physics: Physics = field(default_factory=Physics)
+    # The numerical scheme, by name (`schemes.SCHEMES`); a `schemes.Scheme` for a study of variants.
+    scheme: str | Scheme = DEFAULT_SCHEME
     solver: Solver = field(default_factory=Solver)
-    shifting: Shifting = field(default_factory=Shifting)
     output: Output = field(default_factory=Output)
     wave_maker: WaveMaker | None = None
     damping: Damping | None = None
@@ -365,30 +412,61 @@ class Scene:
         _in_range(self.courant, *COURANT_RANGE, "courant")
         if self.kernel not in KERNEL_IDS:
             raise SceneError(f"kernel: must be one of {sorted(KERNEL_IDS)}, got {self.kernel!r}")
-        if not self.fluid:
-            raise SceneError("fluid: a scene needs at least one fluid block")
+        if not self.fluid and self.water_level is None:
+            raise SceneError("fluid: a scene needs at least one fluid block or a water_level")
+        tank = self.tank
+        box = f"[{tank.x_min}, {tank.x_max}] x [{tank.bottom}, {tank.height}]"
         for k, block in enumerate(self.fluid):
-            if block.x_min < 0 or block.x_max > self.tank.length or block.z_min < 0 or block.z_max > self.tank.height:
+            if not self._inside_tank(block.x_min, block.x_max, block.z_min, block.z_max):
                 raise SceneError(
                     f"fluid[{k}]: block x[{block.x_min}, {block.x_max}] z[{block.z_min}, {block.z_max}] "
-                    f"lies outside the tank [0, {self.tank.length}] x [0, {self.tank.height}]")
+                    f"lies outside the tank {box}")
             for name, size in (("x", block.x_max - block.x_min), ("z", block.z_max - block.z_min)):
                 if size < self.dx * (1 - 1e-9):
                     raise SceneError(f"fluid[{k}]: extent in {name} ({size}) is smaller than dx ({self.dx})")
-        if self.dx > min(self.tank.length, self.tank.height) / 4:
+        if self.water_level is not None and not (math.isfinite(self.water_level)
+                                                 and tank.bottom < self.water_level <= tank.height):
+            raise SceneError(f"water_level: {self.water_level!r} must lie above the lowest floor ({tank.bottom}) and "
+                             f"not above the tank height ({tank.height})")
+        for key, regions in (("blocks", self.blocks), ("porous", self.porous)):
+            for k, region in enumerate(regions):
+                if not self._inside_tank(*region.bounds()):
+                    x0, x1, z0, z1 = region.bounds()
+                    raise SceneError(f"{key}[{k}]: the region x[{x0:.6g}, {x1:.6g}] z[{z0:.6g}, {z1:.6g}] lies outside "
+                                     f"the tank {box}")
+        if self.dx > min(self.tank.length, self.tank.height - self.tank.bottom) / 4:
             raise SceneError(f"dx: {self.dx} is too coarse for a tank of {self.tank.length} x {self.tank.height}")
+        self.numerics  # noqa: B018 - the scheme exists and reads every tuning value the scene sets
         self._check_flume()
         self._check_instruments()
 
     @property
-    def still_water_depth(self) -> float:
-        """Top of the fluid block at the left end of the tank (the still-water level at the wave maker) [m]."""
-        at_left = [b for b in self.fluid if b.x_min <= 0.5 * self.dx]
+    def numerics(self) -> Scheme:
+        """The scene's scheme with its `[solver]` tuning values applied."""
+        base = self.scheme if isinstance(self.scheme, Scheme) else get_scheme(self.scheme)
+        return base.tuned(self.solver.overrides())
+
+    def _inside_tank(self, x0: float, x1: float, z0: float, z1: float) -> bool:
+        tank, tol = self.tank, 1e-9 * max(1.0, abs(self.tank.x_min), abs(self.tank.x_max))
+        return tank.x_min - tol <= x0 and x1 <= tank.x_max + tol and tank.bottom - tol <= z0 and z1 <= tank.height + tol
+
+    @property
+    def still_level(self) -> float:
+        """The still-water surface at the left end of the tank (at the wave maker) [m]: the water level, or the
+        top of the fluid blocks that start there."""
+        if self.water_level is not None:
+            return self.water_level
+        at_left = [b for b in self.fluid if b.x_min <= self.tank.x_min + 0.5 * self.dx]
         return max((b.z_max for b in at_left), default=max(b.z_max for b in self.fluid))
 
+    @property
+    def still_water_depth(self) -> float:
+        """The still-water depth at the left end of the tank (the wave maker's d) [m]."""
+        return self.still_level - float(self.tank.floor_at(self.tank.x_min))
+
     def damping_start(self) -> float:
-        """x where the damping zone begins (the tank length without one) [m]."""
-        return self.tank.length - self.damping.length if self.damping else self.tank.length
+        """x where the damping zone begins (the tank's end without one) [m]."""
+        return self.tank.x_max - self.damping.length if self.damping else self.tank.x_max
 
     def paddle(self):
         """The `wave_maker.SolitaryPaddle` of the scene, or None."""
@@ -408,40 +486,44 @@ class Scene:
             return
         from .wave_maker import MAX_AMPLITUDE_RATIO
         depth = self.still_water_depth
-        if not any(b.x_min <= 0.5 * self.dx and b.z_min <= 0.5 * self.dx for b in self.fluid):
-            raise SceneError("wave_maker: needs a fluid block against the piston (x_min = 0, z_min = 0)")
+        floor = float(tank.floor_at(tank.x_min))
+        if self.water_level is None and not any(b.x_min <= tank.x_min + 0.5 * self.dx and b.z_min <= floor + 0.5 * self.dx
+                                                for b in self.fluid):
+            raise SceneError(f"wave_maker: needs water against the piston (a fluid block from x = {tank.x_min}, "
+                             f"z = {floor}, or a water_level)")
         ratio = self.wave_maker.amplitude / depth
         if ratio > MAX_AMPLITUDE_RATIO:
             raise SceneError(f"wave_maker.amplitude: A/d = {ratio:.3g} (A = {self.wave_maker.amplitude}, still depth "
                              f"{depth}) is above {MAX_AMPLITUDE_RATIO}, beyond the piston's solitary-wave theories")
         stroke = self.paddle().stroke
-        room = self.damping_start()
+        room = self.damping_start() - tank.x_min
         if stroke >= room:
             raise SceneError(f"wave_maker.amplitude: the piston stroke = {stroke:.4g} m is longer than the "
                              f"{room:.4g} m of tank in front of the piston (before any damping zone)")
-        if depth + 2.0 * self.wave_maker.amplitude > tank.height:
+        if self.still_level + 2.0 * self.wave_maker.amplitude > tank.height:
             raise SceneError(f"tank.height: {tank.height} m leaves no room above the crest (d + 2A = "
                              f"{depth + 2.0 * self.wave_maker.amplitude:.4g} m)")
 
     def _check_instruments(self) -> None:
         tank, ins = self.tank, self.instruments
+        x0, x1, z0, z1 = tank.x_min, tank.x_max, tank.bottom, tank.height
+        box = f"[{x0}, {x1}] x [{z0}, {z1}]"
         for g in ins.gauges:
-            if not 0.0 <= g.x <= tank.length:
-                raise SceneError(f"gauge {g.name}: x = {g.x} lies outside the tank [0, {tank.length}]")
+            if not x0 <= g.x <= x1:
+                raise SceneError(f"gauge {g.name}: x = {g.x} lies outside the tank [{x0}, {x1}]")
         for pr in ins.probes:
-            if not (0.0 <= pr.x <= tank.length and 0.0 <= pr.z <= tank.height):
-                raise SceneError(f"probe {pr.name}: ({pr.x}, {pr.z}) lies outside the tank "
-                                 f"[0, {tank.length}] x [0, {tank.height}]")
+            if not (x0 <= pr.x <= x1 and z0 <= pr.z <= z1):
+                raise SceneError(f"probe {pr.name}: ({pr.x}, {pr.z}) lies outside the tank {box}")
         for pf in ins.profiles:
-            z_max = tank.height if pf.z_max < 0 else pf.z_max
-            if not (0.0 <= pf.x <= tank.length and 0.0 <= pf.z_min < z_max <= tank.height):
+            z_max = z1 if pf.z_max < 0 else pf.z_max
+            if not (x0 <= pf.x <= x1 and z0 <= pf.z_min < z_max <= z1):
                 raise SceneError(f"profile {pf.name}: the line x = {pf.x}, z in [{pf.z_min}, {z_max}] is not inside "
-                                 f"the tank [0, {tank.length}] x [0, {tank.height}]")
+                                 f"the tank {box}")
         if ins.crest is not None:
-            x_max = tank.length if ins.crest.x_max < 0 else ins.crest.x_max
-            if not 0.0 <= ins.crest.x_min < x_max <= tank.length:
+            x_max = x1 if ins.crest.x_max < 0 else ins.crest.x_max
+            if not x0 <= ins.crest.x_min < x_max <= x1:
                 raise SceneError(f"instruments.crest: [{ins.crest.x_min}, {x_max}] is not a range inside the tank "
-                                 f"[0, {tank.length}]")
+                                 f"[{x0}, {x1}]")
 
     @property
     def h(self) -> float:
@@ -508,6 +590,10 @@ def _build(cls: type, data: Any, where: str) -> Any:
 
 def _coerce(hint: Any, value: Any, key: str) -> Any:
     origin = typing.get_origin(hint)
+    if hint == str | Scheme:  # a scheme by name, or in full (a study's variant, or a scene written out)
+        if isinstance(value, (str, Scheme)):
+            return value
+        return _build(Scheme, value, key + ".")
     if origin in (typing.Union, types.UnionType):  # X | None: a missing section is None, a given one is an X
         if value is None:
             return None

@@ -1,7 +1,9 @@
 """A simulation: a scene's particles advanced in time, with output and failure checks.
 
-The physics of one step is `projection.Projection`; stages a scene asks for
-(particle shifting) run after it, and nothing else does.
+A step is a list of stages decided once, at construction, from what the scene holds: the moving bodies
+set their velocities (`bodies.py`), the projection advances the particles (`projection.Projection`),
+then, only where the scene needs them, particle shifting (the scheme's), the bodies move, and the damping
+zone slows the fluid in it. A stage the scene does not need is not in the list.
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .absorber import AbsorbingWall
+from .bodies import moving_bodies
 from .damping import DampingZone
 from .decomposition import Decomposition
 from .diagnostics import fluid_diagnostics
@@ -22,7 +24,7 @@ from .geometry import build_particles
 from .instruments import InstrumentSet
 from .neighbours import NeighbourList
 from .output import OutputWriter
-from .particles import ABSORBER, FLUID, PADDLE, Particles, spatial_order
+from .particles import FLUID, Particles, spatial_order
 from .profiling import StageTimers
 from .projection import Projection
 from .scene import Scene
@@ -50,7 +52,9 @@ class Simulation:
         self.particles: Particles = self.decomposition.distribute(build_particles(scene))
         self.n_owned = len(self.particles)
         self.timers = StageTimers()
-        self.projection = Projection(scene, self.decomposition, self.timers)
+        self.paddle = scene.paddle()  # the wave maker's trajectory, or None
+        self.bodies = moving_bodies(scene, self.decomposition)
+        self.projection = Projection(scene, self.decomposition, self.timers, self.bodies)
         self.time = 0.0
         self.step_count = 0
         self.dt = 0.0
@@ -59,17 +63,17 @@ class Simulation:
         self._bounds = self._tank_bounds()
         # A free-surface flow released from rest in this tank cannot beat free fall from its top, ten times over.
         gravity = scene.physics.gravity
-        self._speed_limit = 10.0 * math.sqrt(2.0 * gravity * scene.tank.height) if gravity > 0 else math.inf
-        # Stages after the projection: only what the scene asks for.
+        self._speed_limit = (10.0 * math.sqrt(2.0 * gravity * (scene.tank.height - scene.tank.bottom)) if gravity > 0
+                             else math.inf)
+        # Stages after the projection: only what the scene needs.
         self._post_stages: list[Callable[[NeighbourList, float], None]] = []
-        if scene.shifting.enabled:
+        if scene.numerics.shifting:
             self._post_stages.append(self._shift)
-        self.paddle = scene.paddle()  # the wave maker, or None
-        self._paddle_start = self.paddle.position(0.0) if self.paddle else 0.0  # X(0) of the trajectory
-        self._paddle_x = self._paddle_start  # X(t) at the current time
-        self.damping = (DampingZone(scene.damping, scene.tank.length, scene.still_water_depth, scene.physics.gravity)
-                        if scene.damping else None)
-        self.absorber = AbsorbingWall(scene, self.decomposition) if scene.absorber else None
+        if self.bodies:
+            self._post_stages.append(self._move_bodies)
+        if scene.damping:
+            self.damping = DampingZone(scene.damping, scene.tank.x_max, scene.still_water_depth, scene.physics.gravity)
+            self._post_stages.append(self._damp)
         self.instruments = InstrumentSet(scene, self.decomposition)
         self.instruments.sample(0.0, self.particles, self.n_owned, force=True)
         self.output = OutputWriter(output_dir, self.decomposition) if output_dir is not None else None
@@ -168,10 +172,8 @@ class Simulation:
                 # Land on max_dt in equal steps: a sliver of a last step would make the
                 # density-invariant source, (rho0 - rho*)/(rho0 dt^2), read noise as pressure.
                 dt = max_dt / math.ceil(max_dt / dt - 1e-9)
-        if self.paddle is not None:  # the piston's velocity over this step: the analytic one at its end
-            owned.u[owned.body == PADDLE] = self.paddle.velocity(self.time + dt)
-        if self.absorber is not None:  # the end wall's, from the water in front of it
-            owned.u[owned.body == ABSORBER] = self.absorber.measure(owned, len(owned), self.time)
+        for body in self.bodies:  # the velocity of each moving body over this step
+            body.set_velocity(owned, self.time, dt)
         with self.timers.stage("halo_exchange"):
             # Halo: the neighbour-list radius twice over, for the wall particles' own fluid neighbours.
             self.particles = decomposition.build_halo(owned, 2.0 * self.projection.list_radius(max_speed, dt))
@@ -179,8 +181,6 @@ class Simulation:
         nl = self.projection.advance(self.particles, self.n_owned, dt, max_speed)
         for stage in self._post_stages:
             stage(nl, dt)
-        with self.timers.stage("other"):
-            self._flume_stages(dt)
         self.time += dt
         self.step_count += 1
         self.dt = dt
@@ -194,19 +194,6 @@ class Simulation:
         with self.timers.stage("instruments"):
             self.instruments.sample(self.time, self.particles, self.n_owned)
         return dt
-
-    def _flume_stages(self, dt: float) -> None:
-        """The piston moves to where its trajectory is at the end of the step (Newton), and the damping
-        zone slows the fluid in it; both on the owned particles."""
-        p, n = self.particles, self.n_owned
-        if self.paddle is not None:
-            position = self.paddle.position(self.time + dt)
-            p.x[:n][p.body[:n] == PADDLE] += position - self._paddle_x
-            self._paddle_x = position
-        if self.absorber is not None:
-            self.absorber.move(p, n, dt)
-        if self.damping is not None:
-            self.damping.apply(p.x[:n], p.u[:n], p.w[:n], p.kind[:n] == FLUID, dt)
 
     def summary(self, wall_seconds: float | None = None) -> dict[str, Any]:
         final = self.diagnostics()
@@ -237,22 +224,34 @@ class Simulation:
     # -- stages and checks -----------------------------------------------------------
     def _shift(self, nl: NeighbourList, dt: float) -> None:
         p, sc, n = self.particles, self.scene, self.n_owned
+        scheme = sc.numerics
         with self.timers.stage("operators"):
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,
                                          np.full(len(p), sc.physics.rho0), p.kind, p.free_surface, sc.h,
-                                         self.projection.kernel, sc.dx, sc.shifting.coefficient, dt,
-                                         sc.shifting.max_fraction * sc.dx, n, sc.shifting.reference_speed)
+                                         self.projection.kernel, sc.dx, scheme.shifting_coefficient, dt,
+                                         scheme.shifting_max_fraction * sc.dx, n)
             p.x[:n], p.z[:n], p.u[:n], p.w[:n] = x, z, u, w
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo_positions(p.x, p.z, p.u, p.w)
+
+    def _move_bodies(self, nl: NeighbourList, dt: float) -> None:
+        """Each moving body to where it is at the end of the step (owned particles)."""
+        with self.timers.stage("other"):
+            for body in self.bodies:
+                body.move(self.particles, self.n_owned, self.time, dt)
+
+    def _damp(self, nl: NeighbourList, dt: float) -> None:
+        p, n = self.particles, self.n_owned
+        with self.timers.stage("other"):
+            self.damping.apply(p.x[:n], p.u[:n], p.w[:n], p.kind[:n] == FLUID, dt)
 
     def _tank_bounds(self) -> tuple[float, float, float, float]:
         """Where a fluid particle may be: inside the wall particles (anywhere in x if periodic),
         below the lid or twice the tank height."""
         sc, tank = self.scene, self.scene.tank
         margin = 0.5 * sc.dx
-        x0, x1 = (-math.inf, math.inf) if tank.periodic else (-margin, tank.length + margin)
-        return (x0, x1, -margin, tank.height + margin if tank.lid else 2.0 * tank.height)
+        x0, x1 = (-math.inf, math.inf) if tank.periodic else (tank.x_min - margin, tank.x_max + margin)
+        return (x0, x1, tank.bottom - margin, tank.height + margin if tank.lid else 2.0 * tank.height - tank.bottom)
 
     def _check_state(self) -> None:
         """A blow-up or a particle out of the tank ends the run, on every rank, with one message."""
@@ -260,10 +259,10 @@ class Simulation:
         fluid = np.flatnonzero(p.kind[:self.n_owned] == FLUID)
         x, z = p.x[fluid], p.z[fluid]
         x0, x1, z0, z1 = self._bounds
-        if self.paddle is not None:  # the piston face is at its displacement from x = 0
-            x0 = self._paddle_x - self._paddle_start - 0.5 * self.scene.dx
-        if self.absorber is not None:  # and the end wall at its displacement from the tank length
-            x1 = self.absorber.start + self.absorber.position + 0.5 * self.scene.dx
+        for body in self.bodies:  # a piston face or an end wall where it has moved to
+            low, high = body.bounds()
+            x0 = low if math.isfinite(low) else x0
+            x1 = high if math.isfinite(high) else x1
         out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
         speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
         message = None

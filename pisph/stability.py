@@ -62,7 +62,7 @@ def step_jacobian(sim: Simulation, relative_step: float = 1e-6) -> tuple[np.ndar
     scene = sim.scene
     if not sim.decomposition.serial:
         raise ValueError("step_jacobian: one rank only")
-    if sim.projection.solver.rtol > 1e-10 or scene.solver.amg_reuse != 1:
+    if sim.projection.solver.rtol > 1e-10 or scene.numerics.amg_reuse != 1:
         raise ValueError("step_jacobian: needs a PPE tolerance (solver.ksp_rtol, or -ksp_rtol) <= 1e-10 and "
                          "solver.amg_reuse = 1, or the differences are solver noise")
     if scene.wave_maker is not None or scene.absorber is not None or sim.instruments.active:
@@ -127,13 +127,13 @@ def growing_modes(sim: Simulation, count: int | None = None, settle_steps: int =
 def still_surface_modes(scene: Scene, columns: int = 10, layers: int = 20) -> tuple[list[Mode], float]:
     """(every mode, largest |eigenvalue| first; the time step) of still water under `scene`'s numerics:
     a periodic tank `columns` x `layers` particles at its dx, with its kernel, h/dx, courant number,
-    physics, solver block (PPE solved to 1e-12, a new AMG set-up every solve) and shifting; nothing
+    physics, scheme and tuning (PPE solved to 1e-12, a new AMG set-up every solve); nothing
     else of the scene. Gravity must act and no body force: the tank must be at rest."""
     if scene.physics.gravity <= 0 or scene.physics.body_force != 0:
         raise ValueError(f"still_surface_modes: {scene.name} has no gravity or a body force: its water is not at rest")
     data = scene.to_dict()
     width, depth = columns * scene.dx, layers * scene.dx
-    keep = {key: data[key] for key in ("dx", "h_factor", "kernel", "courant", "dt_max", "physics", "shifting")}
+    keep = {key: data[key] for key in ("dx", "h_factor", "kernel", "courant", "dt_max", "physics", "scheme")}
     still = Scene.from_dict({**keep, "name": f"{scene.name}-still-surface", "t_end": 1.0,
                              "tank": {"length": width, "height": 2.5 * depth, "periodic": True},
                              "fluid": [{"x_min": 0.0, "x_max": width, "z_min": 0.0, "z_max": depth}],

@@ -1,17 +1,28 @@
 """Shared helpers: small scenes and lattices for the tests."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from pisph.ppe_assembly import assemble_ppe_blocks
+from pisph.schemes import get_scheme
 from pisph.scene import FluidBlock, Scene, Tank
 
 
-# The paper's PPE pair, the density-invariant source (Eq. 10) with the Laplacian of Eq. (20): overrides that
-# put solitary_flat's solver block back to what it was before 2026-12-13 (the tests that name it measured that).
-DENSITY_INVARIANT = {"solver.ppe_source": "density_invariant", "solver.laplacian": "standard",
-                     "solver.free_surface_detection": "density"}
+
+def scheme_variant(base: str, **changes) -> dict:
+    """Scene overrides that put a scene on a variant of a named scheme, as a study of the choices does
+    (cases and users pick names)."""
+    label = ",".join(f"{key}={value}" for key, value in changes.items())
+    return {"scheme": dataclasses.replace(get_scheme(base), name=f"{base}[{label}]", **changes)}
+
+
+# The default scheme with the paper's PPE pair, the density-invariant source (Eq. 10) with the Laplacian of
+# Eq. (20) and the density surface test: what solitary_flat ran before it took the divergence-free pair.
+DENSITY_INVARIANT = scheme_variant("pisph", ppe_source="density_invariant", laplacian="standard",
+                                   surface_detection="density", density_relaxation=1.0)
 
 
 def lattice(n: int, dx: float, jitter: float = 0.0, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

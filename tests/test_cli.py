@@ -34,7 +34,7 @@ def test_stability_names_the_growing_surface_mode():
     # solitary_flat with the paper's density-invariant source and Eq. (20) at h = 1.3 dx: the second-layer
     # creep, 1.28 % per step (test_stability.py); the case as it is (divergence-free, corrected Laplacian):
     # none grows.
-    grows = _pisph("stability", "solitary_flat", "solver.ppe_source=density_invariant", "solver.laplacian=standard")
+    grows = _pisph("stability", "solitary_flat", "scheme=gui2015")
     assert grows.returncode == 0, grows.stderr
     growth = re.search(r"a surface mode grows by ([0-9.]+)% per step", grows.stdout)
     assert growth and 1.0 < float(growth.group(1)) < 1.6  # measured 1.28 %; the bound: the mode, not its digits

@@ -224,7 +224,7 @@ def test_absorbing_wall_moves_with_the_wave_at_the_wall_not_at_its_gauge(monkeyp
     # before it reaches the wall, so the wall must move with the reading of delta / c ago. Fed a
     # solitary wave (A/d = 0.2) that the column gauge would read exactly, its velocity is the
     # depth-mean velocity c eta / (d + eta) of the wave at the wall line.
-    import pisph.absorber as absorber
+    import pisph.bodies as absorber
     scene = _flume(**{"absorber": {"room": 0.3}, "damping": None})
     d, g, amplitude = scene.still_water_depth, scene.physics.gravity, 0.02
     k, c = math.sqrt(3 * amplitude / (4 * d ** 3)), math.sqrt(g * (d + amplitude))

@@ -46,7 +46,7 @@ def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_fl
     fluid = np.flatnonzero(kind == FLUID)
     row_of = np.full(n, -1, np.int64)
     row_of[fluid] = np.arange(fluid.size)
-    common = (nl.offsets, nl.indices, x, z, mass, rho, kind, surface, row_of, weight_sum, wall_constant, source)
+    common = (nl.offsets, nl.indices, x, z, mass / rho, 1.0 / rho, kind, surface, row_of, weight_sum, wall_constant, source)
     indptr, columns, values, rhs = ppe_rows(*common, fluid, h, CUBIC_SPLINE, moment_floor=moment_floor)
     assert np.all(columns >= 0) and columns.dtype == np.int64
     assert all(np.all(np.diff(columns[indptr[i]:indptr[i + 1]]) > 0) for i in range(fluid.size))
@@ -65,12 +65,12 @@ def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_fl
         assert blocks[1][1].size > 0  # columns of the other rank's rows
 
 
-@pytest.mark.parametrize("source,solves", [("density_invariant", 1), ("divergence_free", 2)])
-def test_the_history_counts_every_ppe_solve_of_a_step(source, solves):
+@pytest.mark.parametrize("scheme,solves", [("gui2015", 1), ("pisph", 2)])
+def test_the_history_counts_every_ppe_solve_of_a_step(scheme, solves):
     # The paper's scheme solves one PPE a step; the divergence-free one two (the second moves the
     # particles back to rho0). A step's row holds all of them, and the rows add up to every
     # iteration the solver made; each solve takes at least one iteration on settling water.
-    sim = pisph.Simulation(pisph.load_case("still_water", dx=0.02, **{"solver.ppe_source": source}))
+    sim = pisph.Simulation(pisph.load_case("still_water", dx=0.02, scheme=scheme))
     for _ in range(3):
         sim.step()
     assert [row["ppe_solves"] for row in sim.history] == [solves] * 3

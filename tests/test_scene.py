@@ -26,12 +26,14 @@ def _data(**changes):
     ({"fluid": [{"x_min": 0.0, "x_max": 1.5, "z_min": 0.0, "z_max": 0.4}]}, "fluid[0]: block"),
     ({"fluid": [{"x_min": 0.5, "x_max": 0.2, "z_min": 0.0, "z_max": 0.4}]}, "fluid.x_max: must exceed"),
     ({"fluid": []}, "fluid: a scene needs at least one fluid block"),
-    ({"solver": {"ppe_source": "magic"}}, "solver.ppe_source: must be one of"),
+    ({"scheme": "magic"}, "scheme: unknown scheme 'magic'; known schemes: pisph"),
+    ({"solver": {"ppe_source": "magic"}}, "solver.ppe_source: unknown key"),
     ({"solver": {"ksp_rtol": 0.5}}, "solver.ksp_rtol: must be in"),
-    ({"solver": {"laplacian": "exact"}}, "solver.laplacian: must be one of"),
-    ({"solver": {"laplacian": "corrected", "pressure_gradient": "symmetric"}}, "solver.laplacian = 'corrected' needs"),
     ({"solver": {"ksp_max_it": 2.5}}, "solver.ksp_max_it: must be an integer"),
-    ({"shifting": {"enabled": "yes"}}, "shifting.enabled: must be true or false"),
+    ({"solver": {"amg_reuse": True}}, "solver.amg_reuse: must be an integer"),
+    ({"scheme": "gui2015", "solver": {"noise_damping": 1.0}}, "solver.noise_damping: scheme 'gui2015' does not use it"),
+    ({"scheme": "impact", "solver": {"shifting_coefficient": 1.0}}, "solver.shifting_coefficient: scheme 'impact'"),
+    ({"scheme": {"name": "mine", "ppe_source": "divergence_free"}}, "scheme.laplacian: missing value"),
     ({"t_end": "long"}, "t_end: must be a number"),
 ])
 def test_bad_scene_is_refused_naming_the_key(changes, key):

@@ -2,6 +2,7 @@
 import numpy as np
 
 import pisph
+from conftest import scheme_variant
 from pisph.kernels import CUBIC_SPLINE
 from pisph.neighbours import build_neighbour_list
 from pisph.particles import FLUID
@@ -50,7 +51,9 @@ def test_free_surface_particles_move_only_along_the_surface():
 
 def test_shifting_is_a_stage_only_when_asked():
     plain = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=0.05))
-    shifted = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=0.05, **{"shifting.enabled": True}))
+    shifted = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=0.05,
+                                               **scheme_variant("impact", shifting_coefficient=2.0,
+                                                                shifting_max_fraction=0.2)))
     assert plain._post_stages == [] and len(shifted._post_stages) == 1
     plain.run()
     shifted.run()

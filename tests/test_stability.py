@@ -6,7 +6,7 @@ import pytest
 
 import pisph
 from pisph.stability import growing_modes, step_jacobian, still_surface_modes, surface_growth
-from conftest import DENSITY_INVARIANT
+from conftest import DENSITY_INVARIANT, scheme_variant
 
 DX = 0.005
 
@@ -18,9 +18,8 @@ def _modes(overrides=DENSITY_INVARIANT, **more):
     """Still water under solitary_flat's solver block and shifting (filtered PPE positions, projected
     update), with `overrides` (the density-invariant scheme unless given), at h = FLUME_SCHEME_H dx
     unless overridden."""
-    flume = pisph.load_case("solitary_flat").to_dict()
-    scene = pisph.load_case("still_water", **{"dx": DX, "h_factor": FLUME_SCHEME_H, "solver": flume["solver"],
-                                              "shifting": flume["shifting"], **overrides, **more})
+    scene = pisph.load_case("still_water", **{"dx": DX, "h_factor": FLUME_SCHEME_H, "scheme": "pisph",
+                                              **overrides, **more})
     return still_surface_modes(scene)[0]
 
 
@@ -57,7 +56,8 @@ def test_no_surface_mode_grows_with_the_flume_scheme_at_the_papers_kernel_width(
     assert surface_growth(_modes({}, h_factor=1.3, courant=courant)) < 2e-3
 
 
-@pytest.mark.parametrize("half", [{"solver.laplacian": "standard"}, {"solver.ppe_source": "density_invariant"}],
+@pytest.mark.parametrize("half", [scheme_variant("pisph", laplacian="standard"),
+                                  scheme_variant("pisph", ppe_source="density_invariant", density_relaxation=1.0)],
                          ids=["divergence_free_with_eq20", "density_invariant_corrected"])
 def test_it_takes_both_the_source_and_the_laplacian(half):
     # Either change alone leaves a growing surface mode at h = 1.3 dx (measured 1.56 % per step,

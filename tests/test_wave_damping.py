@@ -14,15 +14,20 @@ import numpy as np
 import pytest
 
 import pisph
-from conftest import DENSITY_INVARIANT
+from conftest import DENSITY_INVARIANT, scheme_variant
 from waves import crest
 
 DEPTH = 0.1
 
 
+def _positions(positions: str, base: str = "pisph") -> dict:
+    """`base` with the PPE and the gradient evaluated at `positions` and the projected update."""
+    return scheme_variant(base, operator_positions=positions, position_update="projected",
+                          noise_damping=2.0 if positions == "filtered" else None)
+
+
 def _decay(positions: str) -> tuple[float, float]:
-    scene = pisph.load_case("solitary_flat", dx=0.01, **{"solver.ppe_positions": positions,
-                                                         "instruments.profiles": []})
+    scene = pisph.load_case("solitary_flat", dx=0.01, **{**_positions(positions), "instruments.profiles": []})
     sim = pisph.Simulation(scene)
     sim.run()
     records = sim.instruments.records()
@@ -60,8 +65,7 @@ def _still_speed(overrides: dict, kick: float = 0.0) -> float:
 
 
 def _still_shallow(positions: str, t_end: float) -> float:
-    return _still_speed({"dx": 0.01, "t_end": t_end, "solver.ppe_positions": positions,
-                         "solver.position_update": "projected"})
+    return _still_speed({"dx": 0.01, "t_end": t_end, **_positions(positions, "gui2015")})
 
 
 def test_filtered_positions_keep_shallow_still_water_still():
@@ -74,18 +78,18 @@ def test_filtered_positions_keep_shallow_still_water_still():
 
 
 def test_positions_and_relaxation_options_are_checked():
-    with pytest.raises(pisph.SceneError, match="solver.ppe_positions"):
-        pisph.load_case("still_water", **{"solver.ppe_positions": "middle"})
+    with pytest.raises(pisph.SceneError, match="operator_positions must be one of"):
+        scheme_variant("pisph", operator_positions="middle")
     with pytest.raises(pisph.SceneError, match="solver.noise_damping"):
-        pisph.load_case("still_water", **{"solver.noise_damping": -1.0})
+        pisph.load_case("solitary_flat", **{"solver.noise_damping": -1.0})
     # the paper's trapezoid update with the pressure at the start of the step amplifies every wave
     with pytest.raises(pisph.SceneError, match="position_update"):
-        pisph.load_case("still_water", **{"solver.ppe_positions": "filtered", "solver.position_update": "trapezoid"})
+        scheme_variant("pisph", position_update="trapezoid")
     for bad in (0.0, 1.5, float("nan")):
         with pytest.raises(pisph.SceneError, match="solver.density_relaxation"):
-            pisph.load_case("still_water", **{"solver.density_relaxation": bad})
-    with pytest.raises(pisph.SceneError, match="density_invariant"):
-        pisph.load_case("still_water", **{"solver.density_relaxation": 0.5, "solver.ppe_source": "divergence_free"})
+            pisph.load_case("still_water", scheme="gui2015", **{"solver.density_relaxation": bad})
+    with pytest.raises(pisph.SceneError, match="solver.density_relaxation: scheme 'pisph' does not use it"):
+        pisph.load_case("still_water", scheme="pisph", **{"solver.density_relaxation": 0.5})
 
 
 
@@ -96,9 +100,7 @@ STILL = 1e-3  # m/s: 0.1 % of sqrt(g d), an order above what the still cases rea
 def _still_water_1m(kick: float = 0.0, **overrides) -> float:
     """`_still_speed` after 5 s at dx = d/20 with side walls and the solver block of `solitary_flat`
     (filtered PPE positions, projected update, shifting; courant 0.2), at h = 1.25 dx unless overridden."""
-    flume = pisph.load_case("solitary_flat").to_dict()
-    return _still_speed({"dx": 0.005, "t_end": 5.0, "solver": flume["solver"], "shifting": flume["shifting"],
-                         "h_factor": 1.25, **overrides}, kick)
+    return _still_speed({"dx": 0.005, "t_end": 5.0, "scheme": "pisph", "h_factor": 1.25, **overrides}, kick)
 
 
 def test_walled_still_water_stays_still_with_the_flume_scheme_at_the_wider_kernel():

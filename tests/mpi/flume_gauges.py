@@ -7,6 +7,8 @@ import sys
 import numpy as np
 from mpi4py import MPI
 
+import dataclasses
+
 import pisph
 from pisph.geometry import build_particles
 
@@ -15,7 +17,8 @@ base = pisph.load_case("solitary_flat", **{
     # Without shifting: its switches (surface rule, shift cap) turn round-off into 1e-8 m differences
     # near the piston within 150 steps (measured, far from the cut), which would hide what this run
     # checks: the instruments' sums across the cut. The rest as in the case (filtered PPE positions).
-    "shifting.enabled": False,
+    "scheme": dataclasses.replace(pisph.get_scheme("pisph"), name="pisph[no shifting]", shifting_coefficient=None,
+                                  shifting_max_fraction=None),
     "dx": 0.01, "t_end": 2.3, "solver.ksp_rtol": 1e-10, "tank.length": 3.0, "damping.length": 1.0,
     "fluid": [{"x_min": 0.0, "x_max": 3.0, "z_min": 0.0, "z_max": 0.1}], "instruments.crest": {"x_min": 0.2, "x_max": 2.0}})
 x = np.sort(build_particles(base).x)

@@ -1,0 +1,134 @@
+"""Moving solid bodies: the wave maker's piston and the absorbing end wall.
+
+Each body is a set of solid particles (`Particles.body`) that moves rigidly in x. A step asks every
+body, in this order: `set_velocity` (the velocity over the coming step, before the halo is built),
+`wall_condition` (what the wall pressure of the projection sees), `move` (after the projection),
+and `bounds` (where fluid may be, for the failure check). Only the bodies a scene has are made.
+
+- `Piston`: the solitary-wave paddle of `wave_maker.SolitaryPaddle`; its velocity over a step is the
+  analytic one at the step's end, its position the Newton solution of the trajectory there.
+- `AbsorbingWall`: the right end wall moving with the depth-mean velocity of a long wave leaving the
+  tank, u = c eta / (d + eta), c = sqrt(g (d + eta)), so it neither reflects the wave nor holds back the
+  mass it carries (a damping zone does both, `damping.py`). eta is read by the column gauge
+  (`instruments.water_depth`) delta = 4 dx in front of the wall, summed over all ranks, and taken as it was
+  delta / c ago, when the wave now at the wall passed the gauge (reading it now is a phase lead that sends
+  back a pulse of up to 0.77 k delta A). It moves within [L, L + room]; running out of room ends the run
+  naming `absorber.room`. Its reflection is measured in tests/test_flume.py and docs/validation.md.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import SimulationError
+from .instruments import water_depth
+from .interpolation import COLUMN_H_FACTOR
+from .particles import ABSORBER, FLUID, PADDLE, Particles
+
+
+class Piston:
+    """The wave maker: a piston at the left end of the tank following a solitary-wave trajectory."""
+
+    def __init__(self, scene) -> None:
+        self.paddle = scene.paddle()
+        self.dx = scene.dx
+        self.start = self.paddle.position(0.0)  # X(0) of the trajectory
+        self.x = self.start  # X(t) at the current time
+        self.face = scene.tank.x_min  # the face's rest position
+
+    def set_velocity(self, owned: Particles, time: float, dt: float) -> None:
+        owned.u[owned.body == PADDLE] = self.paddle.velocity(time + dt)
+
+    def move(self, p: Particles, n: int, time: float, dt: float) -> None:
+        position = self.paddle.position(time + dt)
+        p.x[:n][p.body[:n] == PADDLE] += position - self.x
+        self.x = position
+
+    def bounds(self) -> tuple[float, float]:
+        """Fluid must stay in front of the face (x0) at its displacement from the rest position."""
+        return self.face + self.x - self.start - 0.5 * self.dx, math.inf
+
+    def wall_condition(self, p: Particles, u, normal_x, normal_z, impact):
+        """Velocity, normal and impact weight of the solid particles for the wall pressure, with the floor
+        under the piston's foot taken as part of the piston (`wall_pressure.wall_weights`).
+
+        The piston slides over the floor, so behind its face below the floor line stand floor particles.
+        With the fixed floor's condition (normal +z, at rest, no impact term) the pressure they extrapolate
+        knows nothing of the horizontal gradient with which the piston accelerates the fluid, and the first
+        columns curl at the foot. Every solid particle below the piston's lowest particle and behind its
+        face takes the piston's velocity, normal +x and impact weight 1 (tests/test_wave_maker.py).
+        Arrays are new (the particles' own fields are not changed)."""
+        paddle = p.body == PADDLE
+        if not paddle.any():
+            return u, normal_x, normal_z, impact
+        half = 0.5 * self.dx
+        face = float(p.x[paddle].max()) + half
+        foot = float(p.z[paddle].min()) - half
+        under = (p.kind != FLUID) & ~paddle & (p.x < face) & (p.z < foot)
+        if not under.any():
+            return u, normal_x, normal_z, impact
+        piston_u = float(p.u[paddle][0])
+        return (np.where(under, piston_u, u), np.where(under, 1.0, normal_x), np.where(under, 0.0, normal_z),
+                np.where(under, 1.0, impact))
+
+
+class AbsorbingWall:
+    """The right end wall as an absorbing piston (see the module docstring)."""
+
+    def __init__(self, scene, decomposition) -> None:
+        self.scene = scene
+        self.decomposition = decomposition
+        self.depth = scene.still_water_depth
+        self.gravity = scene.physics.gravity
+        self.start = scene.tank.x_max  # the wall line at rest
+        self.position = 0.0  # displacement of the wall line from its start [m]
+        self.velocity = 0.0
+        self.elevation = 0.0
+        self.reading_offset = 2.0 * COLUMN_H_FACTOR * scene.dx  # gauge this far in front of the wall
+        self.readings: list[tuple[float, float]] = []  # (time, eta at the gauge), the last delta / c of them
+
+    def set_velocity(self, owned: Particles, time: float, dt: float) -> None:
+        owned.u[owned.body == ABSORBER] = self.measure(owned, len(owned), time)
+
+    def measure(self, p, n: int, time: float) -> float:
+        """The wall's velocity for the coming step from eta in front of it (collective): the reading
+        of the gauge delta / c ago, c = sqrt(g (d + eta)), interpolated between the stored ones."""
+        x = np.array([self.start + self.position - self.reading_offset])
+        now = float(water_depth(x, p, n, self.scene.dx, self.decomposition)[0]) - self.depth
+        self.readings.append((time, now))
+        lag = self.reading_offset / math.sqrt(self.gravity * max(self.depth + now, 1e-3 * self.depth))
+        while len(self.readings) > 2 and self.readings[1][0] <= time - lag:
+            self.readings.pop(0)  # keep one reading at or before time - lag
+        times, values = zip(*self.readings)
+        eta = float(np.interp(time - lag, times, values))  # within delta / c of the start: the first reading
+        self.elevation = eta
+        depth = max(self.depth + eta, 1e-3 * self.depth)
+        self.velocity = math.sqrt(self.gravity * depth) * eta / depth
+        return self.velocity
+
+    def move(self, p: Particles, n: int, time: float, dt: float) -> None:
+        """Move the owned wall particles by velocity dt."""
+        step = max(self.velocity * dt, -self.position)  # not back past its rest position
+        room = self.scene.absorber.room
+        if self.position + step > room:
+            raise SimulationError(f"absorber: the end wall would leave [{self.start}, {self.start + room}] m "
+                                  f"(eta in front of it {self.elevation:.3g} m); give it more absorber.room")
+        p.x[:n][p.body[:n] == ABSORBER] += step
+        self.position += step
+
+    def bounds(self) -> tuple[float, float]:
+        return -math.inf, self.start + self.position + 0.5 * self.scene.dx
+
+    def wall_condition(self, p: Particles, u, normal_x, normal_z, impact):
+        return u, normal_x, normal_z, impact
+
+
+def moving_bodies(scene, decomposition) -> list:
+    """The moving bodies of a scene (none for most)."""
+    bodies: list = []
+    if scene.wave_maker is not None:
+        bodies.append(Piston(scene))
+    if scene.absorber is not None:
+        bodies.append(AbsorbingWall(scene, decomposition))
+    return bodies
