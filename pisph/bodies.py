@@ -13,7 +13,7 @@ and `bounds` (where fluid may be, for the failure check). Only the bodies a scen
   (`instruments.water_depth`) delta = 4 dx in front of the wall, summed over all ranks, and taken as it was
   delta / c ago, when the wave now at the wall passed the gauge (reading it now is a phase lead that sends
   back a pulse of up to 0.77 k delta A). It moves within [L, L + room]; running out of room ends the run
-  naming `absorber.room`. Its reflection is measured in tests/test_flume.py and docs/validation.md.
+  naming `absorber.room`. Its reflection: tests/test_flume.py and docs/validation.md.
 """
 from __future__ import annotations
 

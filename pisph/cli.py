@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     except (SceneError, SimulationError) as exc:
         if rank == 0:
             print(f"pisph: {scene.name} failed: {exc}", file=sys.stderr)
-            _plot(out)  # what was measured up to the failure
+            _plot(out)  # what the instruments read up to the failure
         return 1
     if rank == 0:
         _plot(out)

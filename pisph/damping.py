@@ -5,14 +5,14 @@ Fluid velocities in x0 <= x <= x0 + L are scaled after every step by a factor f(
 - profile "paper" (Eq. 25-26, read literally): f = 1 - exp(-beta (L - (x - x0))), beta in 1/m.
   Applied every step, the damping per unit time depends on dt, and with beta L of order 1
   the factor at the zone start is already well below 1 (0.86 for beta L = 2): the zone
-  entrance acts like a wall, and reflects (measured, see the issue notes).
+  entrance acts like a wall, and reflects (docs/validation.md#far-end).
 - profile "smooth" (the default): du/dt = -sigma(x) u, integrated exactly over the step,
   f = exp(-sigma(x) dt), with sigma = beta sqrt(g/d) s^2 and s = (x - x0)/L: zero at the
   entrance, rising smoothly to beta sqrt(g/d) at the end wall. The rate does not depend
   on dt, and the slow rise lets a long wave enter without seeing an impedance jump.
 
 Velocity damping cannot remove mass: the water a wave carries into the zone stays there
-and runs back out as a long, low wave (part of the measured reflection).
+and runs back out as a long, low wave (part of the reflection, tests/test_flume.py).
 """
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ with no neighbour in the umbrella-shaped region over it, along the outward norma
 step). The density test depends on the arrangement: under the crest of a large
 wave the particles are squeezed horizontally and stretched vertically (A/d = 0.45:
 by 1/1.45 and 1.45), the top row's close neighbours fill its kernel sum, and it
-reads 0.97-1.02 rho0 with nothing above it (measured, `solitary_flat`): the crest
+reads 0.97-1.02 rho0 with nothing above it (`solitary_flat`, docs/validation.md): the crest
 then has no P = 0 row and stands too high and too narrow. The scan region sees
 only where the neighbours are, not how many.
 
@@ -125,8 +125,8 @@ def unanchored_clusters(offsets, indices, x, z, kind, surface, radius, n_owned):
     A cluster is a set of fluid particles linked by pairs closer than `radius` (the kernel support).
     A PPE block of such a cluster sees only walls, whose pressure follows the fluid's (Neumann all
     round): it is singular up to the small gravity and impact terms, and its pressure can take any
-    size. Measured: a 4-particle droplet against a wall in the 40-across dam break got 5e18 Pa from a
-    solve that converged, and the next step failed. Such droplets are spray: P = 0. Clusters that
+    size (a 4-particle droplet in the 40-across dam break got 5e18 Pa; docs/validation.md). Such droplets
+    are spray: P = 0. Clusters that
     reach the halo are assumed anchored (the rest of them lies on another rank)."""
     n = x.shape[0]
     parent = np.arange(n)

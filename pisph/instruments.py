@@ -48,7 +48,7 @@ def water_depth(xs: np.ndarray, p: Particles, n: int, dx: float, decomposition) 
 
 
 class InstrumentSet:
-    """Samples the scene's instruments; `records()` gives what was measured so far (on every rank)."""
+    """Samples the scene's instruments; `records()` gives what they read so far (on every rank)."""
 
     def __init__(self, scene: Scene, decomposition) -> None:
         self.scene = scene
@@ -170,9 +170,9 @@ class InstrumentSet:
         fluid_weight[order] = wf
         return out, fluid_weight
 
-    # -- what was measured ----------------------------------------------------------------------
+    # -- what they read -------------------------------------------------------------------------
     def records(self) -> dict:
-        """Everything measured so far, as arrays (identical on every rank)."""
+        """Every reading so far, as arrays (identical on every rank)."""
         out = {"time": np.array(self.times),
                "gauges": {name: np.array(v) for name, v in self.gauge_series.items()},
                "probes": {name: np.array(v).reshape(-1, 2) for name, v in self.probe_series.items()},

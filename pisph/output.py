@@ -79,7 +79,7 @@ class OutputWriter:
         self.frames += 1
 
     def instruments(self, records: dict) -> None:
-        """Write what the instruments measured so far (rank 0; `records` from `InstrumentSet.records`)."""
+        """Write what the instruments read so far (rank 0; `records` from `InstrumentSet.records`)."""
         if not self.root:
             return
         time = records["time"]

@@ -1,4 +1,4 @@
-"""Plots of what the instruments measured, written beside a run's output (matplotlib, no display).
+"""Plots of what the instruments read, written beside a run's output (matplotlib, no display).
 
 - `gauges.png`: eta(t) at every gauge;
 - `crest.png`: the crest envelope max_t eta(x) along the flume, over the wave amplitude A,

@@ -24,11 +24,10 @@ its eigenvalues floored at moment_floor). The row is then sum_b k_ab (P_a - P_b)
 G_a the corrected gradient, which vanishes for a linear pressure on any particle arrangement where
 L_a is the plain inverse (no eigenvalue below the floor: 0.4 keeps a 0.2 dx-jittered interior exact;
 a floor of 1.0 leaves 5-8 % of Eq. (20)'s error there). Eq. (20) does not vanish: its error is
-k_ab r_ab . grad P, first order in the disorder. Under gravity that error is what made disordered
-still water unstable: a particle displaced upwards was given its neighbours' mean pressure,
-higher than the hydrostatic one at its new height, and the gradient pushed it further
-(measured with `pisph.stability` on a jittered periodic tank, h = 1.25 dx, divergence-free source:
-1.44 per step with Eq. (20), 1.009 corrected; with no gravity 1.0002 either way). The correction
+k_ab r_ab . grad P, first order in the disorder. Under gravity that error is what makes disordered
+still water unstable: a particle displaced upwards is given its neighbours' mean pressure,
+higher than the hydrostatic one at its new height, and the gradient pushes it further
+(tests/test_disorder.py, tests/test_stability.py; docs/validation.md). The correction
 uses the neighbours of a only, so the row keeps its pattern; it is not symmetric and may have
 positive off-diagonals (GMRES, not CG).
 

@@ -39,9 +39,7 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_max_row_sum": "0.9",
     "pc_hypre_boomeramg_grid_sweeps_all": "1",
     # One forward Gauss-Seidel sweep down, one backward sweep up, in natural order (no C/F
-    # split: with it, every half-sweep passes over all rows twice). Measured against symmetric
-    # GS in C/F order (bench/scaling.py, 2026-12-12): Krylov time per step at 1 M particles
-    # 1972 -> 871 ms, 5.6 -> 6.6 iterations at 160 K.
+    # split: with it, every half-sweep passes over all rows twice; docs/validation.md).
     "pc_hypre_boomeramg_no_CF": "true",
     "pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi",
     "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi",
@@ -49,9 +47,7 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_relax_weight_all": "1.0",
     "pc_hypre_boomeramg_measure_type": "local",
     # Coarsening stops at <= 100 rows, solved by Gaussian elimination (on every rank): the levels
-    # below (12 and 3 rows at 40 K) cost only messages on many ranks. Measured 2026-12-13, 42 K
-    # particles, 2 ranks, three interleaved runs: Krylov 16.3 / 17.1 / 14.8 -> 15.3 / 16.2 / 13.9 ms
-    # per step, AMG set-up -0.1 to -0.4 ms, 5 iterations either way; one rank unchanged within noise.
+    # below (12 and 3 rows at 40 K) cost only messages on many ranks (docs/validation.md).
     "pc_hypre_boomeramg_max_coarse_size": "100",
 }
 
@@ -83,8 +79,7 @@ class PressureSolver:
         # it tolerates a preconditioner that is not exactly the same operator at every application
         # (plain right-preconditioned GMRES stopped on "recursion residual far from computed").
         # mat_no_inode: PETSc looks for runs of rows with equal columns (I-nodes) at every assembly; SPH rows
-        # have none ("not using I-node routines"), and the search cost 2.3-3.2 ms a matrix of 500 K rows
-        # (6.0 -> 3.8 ms on one rank, 12.6 -> 9.4 on two; micro-benchmark, 2026-12-13).
+        # have none ("not using I-node routines"), and the search costs milliseconds (docs/validation.md).
         defaults = {"ksp_type": "fgmres", "ksp_gmres_restart": "50", "ksp_rtol": repr(rtol), "ksp_atol": "1e-50",
                     "ksp_max_it": str(max_it), "pc_type": "hypre", "mat_no_inode": "true", **HYPRE_DEFAULTS}
         # The smoother options act together: PETSc applies relax_type_all before down/up, so a user's

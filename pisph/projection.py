@@ -314,7 +314,7 @@ class Projection:
 
         Every list of a step is built at the step's start positions `anchor` (its radius covers the
         largest displacement from them), so one test, displacement from `anchor`, holds for all of
-        them; a list built at (x, z) would not cover later positions measured from `anchor`."""
+        them; a list built at (x, z) would not cover later positions counted from `anchor`."""
         moved = float(np.sqrt(np.max((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2))) if x.size else 0.0
         moved = self.decomposition.max(moved)
         if 2.0 * moved <= nl.radius - self.support:

@@ -22,12 +22,11 @@ from .kernels import KERNEL_IDS
 from .schemes import DEFAULT_SCHEME, Scheme, get_scheme
 from .wave_maker import THEORIES
 
-# h/dx: below 1.0 the kernel sees too few neighbours; at 2.0 the dam-break surge tip went
-# through the floor (measured at 20 and 40 particles across), at 1.8 it held.
+# h/dx: below 1.0 the kernel sees too few neighbours; at 2.0 the dam-break surge tip went through the
+# floor (docs/validation.md#dam_break).
 H_FACTOR_RANGE = (1.0, 1.8)
-# Courant number: below 0.1 the per-step error of the approximate projection adds up; the
-# dam break gained kinetic energy (1.07 x its initial potential energy at 0.05, 0.79 at 0.075,
-# 0.66 from 0.1 to 0.5, 20 particles across, t = 0.4 s).
+# Courant number: below 0.1 the per-step error of the approximate projection adds up (the dam break
+# gains kinetic energy; docs/validation.md#dam_break).
 COURANT_RANGE = (0.1, 0.5)
 WAVE_MAKERS = ("solitary",)
 DAMPING_PROFILES = ("smooth", "paper")

@@ -2,7 +2,7 @@
 
 A scene says `scheme = "NAME"`; its `[solver]` table may then override only the tuning values that
 scheme reads (`Scheme.tunables`). A choice is never a scene switch: a different set of choices is a
-different scheme. The measured behaviour of each scheme is in docs/validation.md.
+different scheme. How each scheme behaves, in numbers, is in docs/validation.md.
 
 The choices (`Scheme` fields) and where they act:
 
@@ -128,7 +128,7 @@ def _check_tuning(scheme: Scheme, where: str) -> None:
     if scheme.density_relaxation is not None:
         _check_range(scheme.density_relaxation, 0.0, 1.0, f"{where}density_relaxation", open_low=True)
     if scheme.noise_damping is not None:
-        _check_range(scheme.noise_damping, 0.0, 8.0, f"{where}noise_damping")  # measured to 4; 8: headroom
+        _check_range(scheme.noise_damping, 0.0, 8.0, f"{where}noise_damping")  # tried up to 4; 8: headroom
     if scheme.shifting_coefficient is not None:
         _check_range(scheme.shifting_coefficient, 0.0, 10.0, f"{where}shifting_coefficient", open_low=True)
         _check_range(scheme.shifting_max_fraction, 0.0, 1.0, f"{where}shifting_max_fraction", open_low=True)

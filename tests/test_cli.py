@@ -31,13 +31,12 @@ def test_case_with_overrides_writes_its_output(tmp_path):
 
 
 def test_stability_names_the_growing_surface_mode():
-    # solitary_flat with the paper's density-invariant source and Eq. (20) at h = 1.3 dx: the second-layer
-    # creep, 1.28 % per step (test_stability.py); the case as it is (divergence-free, corrected Laplacian):
-    # none grows.
+    # solitary_flat under the paper's scheme (gui2015) at h = 1.3 dx: the second-layer creep of the paper's
+    # time scheme, 0.98 % per step (test_stability.py); the case as it is (the default scheme): none grows.
     grows = _pisph("stability", "solitary_flat", "scheme=gui2015")
     assert grows.returncode == 0, grows.stderr
     growth = re.search(r"a surface mode grows by ([0-9.]+)% per step", grows.stdout)
-    assert growth and 1.0 < float(growth.group(1)) < 1.6  # measured 1.28 %; the bound: the mode, not its digits
+    assert growth and 0.75 < float(growth.group(1)) < 1.25  # measured 0.98 %; the bound: the mode, not its digits
     still = _pisph("stability", "solitary_flat")
     assert still.returncode == 0 and "no surface mode grows" in still.stdout
 
