@@ -1,10 +1,15 @@
-"""Time per step on one rank, split by stage, for still-water tanks of about 10 K, 40 K and 160 K particles.
+"""Time per step on one rank, split by stage: the cases users run side by side, and still-water tanks of
+about 10 K, 40 K and 160 K particles.
 
-    .venv/bin/python bench/step_cost.py [--steps N] [--sizes 10000,40000,160000] [--json bench/step_cost.json]
+    .venv/bin/python bench/step_cost.py [--steps N] [--warmup N] [--cases all|none|NAME,...]
+                                        [--sizes 10000,40000,160000|none] [--json bench/step_cost.json]
 
-Each size runs a few warm-up steps (numba compilation, first AMG set-up), then N timed
-steps. The tank is twice as long as deep; the scene is the still_water case rescaled.
-Prints a table and writes JSON. This is a benchmark, not a test: it never fails on a time.
+Cases (`CASES`, about 20 K fluid particles; the dam break 8.5 K at 40 across): still water under the paper's scheme (the reference every ratio is taken against, in
+the same run) and under the default scheme, the flume (`solitary_flat`, its wave being made) and the
+dam break (the 2:1 column) under the default scheme and under `impact`. Each
+runs `warmup` steps (numba compilation, the first AMG set-up, the flow getting under way), then `steps`
+timed steps. Sizes: the still_water case rescaled, twice as long as deep. Prints a table and writes
+JSON. This is a benchmark, not a test: it never fails on a time.
 """
 from __future__ import annotations
 
@@ -31,8 +36,18 @@ def scene_for(n_fluid: int, dx: float = 0.01, aspect: float = 2.0) -> pisph.Scen
                                                                "z_max": depth}]})
 
 
-def measure(n_fluid: int, steps: int, warmup: int) -> dict:
-    sim = pisph.Simulation(scene_for(n_fluid))
+CASES = {  # name -> scene
+    "still_water/gui2015": lambda: pisph.load_case("still_water", scheme="gui2015", dx=0.005),  # 20 K fluid
+    "still_water/pisph": lambda: pisph.load_case("still_water", scheme="pisph", dx=0.005),
+    "solitary_flat/pisph": lambda: pisph.load_case("solitary_flat", scheme="pisph"),  # 20 K fluid
+    "dam_break/pisph": lambda: pisph.load_case("dam_break", scheme="pisph", dx=0.146 / 40),  # 8.5 K fluid
+    "dam_break/impact": lambda: pisph.load_case("dam_break", scheme="impact", dx=0.146 / 40),
+}
+REFERENCE = "still_water/gui2015"
+
+
+def measure(scene: pisph.Scene, steps: int, warmup: int) -> dict:
+    sim = pisph.Simulation(scene)
     for _ in range(warmup):
         sim.step()
     sim.timers.reset()
@@ -46,7 +61,8 @@ def measure(n_fluid: int, steps: int, warmup: int) -> dict:
     split["other"] += 1e3 * total / steps - sum(split.values())  # what the stage timers did not see
     n_total = len(sim.particles)
     sim.close()
-    return {"n_fluid": int(sim.diagnostics()["n_fluid"]), "n_particles": n_total, "steps": steps,
+    return {"scene": scene.name, "scheme": scene.numerics.name, "n_fluid": int(sim.diagnostics()["n_fluid"]),
+            "n_particles": n_total, "steps": steps, "warmup": warmup, "t_start": sim.time,
             "ms_per_step": 1e3 * total / steps, "split_ms": split,
             "us_per_particle_step": 1e6 * total / steps / n_total,
             "mean_gmres_iterations": sum(iterations) / len(iterations)}
@@ -55,20 +71,30 @@ def measure(n_fluid: int, steps: int, warmup: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20)
-    parser.add_argument("--warmup", type=int, default=3)
+    parser.add_argument("--warmup", type=int, default=30)
+    parser.add_argument("--cases", default="all")
     parser.add_argument("--sizes", default="10000,40000,160000")
     parser.add_argument("--json", default=str(Path(__file__).with_suffix(".json")))
     args = parser.parse_args()
-    rows = [measure(int(n), args.steps, args.warmup) for n in args.sizes.split(",")]
-    header = f"{'fluid':>8} {'all':>8} {'ms/step':>8} " + " ".join(f"{s[:10]:>10}" for s in STAGES) + \
-             f" {'us/p-step':>9} {'GMRES it':>8}"
+    names = list(CASES) if args.cases == "all" else [] if args.cases == "none" else args.cases.split(",")
+    if names and REFERENCE not in names:
+        names.insert(0, REFERENCE)
+    rows = [{"case": name, **measure(CASES[name](), args.steps, args.warmup)} for name in names]
+    sizes = [] if args.sizes == "none" else [int(n) for n in args.sizes.split(",")]
+    rows += [{"case": f"still_water/{n}", **measure(scene_for(n), args.steps, min(args.warmup, 3))} for n in sizes]
+    reference = next((r["us_per_particle_step"] for r in rows if r["case"] == REFERENCE), None)
+    header = f"{'case':>22} {'fluid':>7} {'all':>7} {'ms/step':>8} " + " ".join(f"{s[:10]:>10}" for s in STAGES) + \
+             f" {'us/p-step':>9} {'ratio':>6} {'GMRES it':>8}"
     print(header)
     for r in rows:
-        print(f"{r['n_fluid']:>8} {r['n_particles']:>8} {r['ms_per_step']:>8.1f} " +
+        r["ratio_to_reference"] = r["us_per_particle_step"] / reference if reference else None
+        ratio = f"{r['ratio_to_reference']:>6.2f}" if reference else f"{'':>6}"
+        print(f"{r['case']:>22} {r['n_fluid']:>7} {r['n_particles']:>7} {r['ms_per_step']:>8.1f} " +
               " ".join(f"{r['split_ms'][s]:>10.2f}" for s in STAGES) +
-              f" {r['us_per_particle_step']:>9.3f} {r['mean_gmres_iterations']:>8.1f}")
+              f" {r['us_per_particle_step']:>9.3f} {ratio} {r['mean_gmres_iterations']:>8.1f}")
     Path(args.json).write_text(json.dumps({"machine": platform.node(), "python": platform.python_version(),
-                                           "rows": rows}, indent=2))
+                                           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                                           "reference": REFERENCE, "rows": rows}, indent=2))
     print(f"written {args.json}")
 
 

@@ -48,12 +48,12 @@ def test_piston_follows_its_trajectory_and_pushes_the_water():
 
 
 def test_damping_profiles():
-    zone = DampingZone(Damping(1.0, beta=2.0, profile="paper"), tank_length=3.0, depth=0.1, gravity=9.81)
+    zone = DampingZone(Damping(1.0, beta=2.0, profile="paper"), tank_end=3.0, depth=0.1, gravity=9.81)
     x = np.array([1.0, 2.0, 2.5, 3.0])
     # Eq. (25-26): 1 - exp(-beta (L - (x - x0))), whatever dt; 1 outside the zone
     expected = [1.0, 1 - math.exp(-2.0), 1 - math.exp(-1.0), 0.0]
     assert zone.factor(x, 0.01) == pytest.approx(expected)
-    smooth = DampingZone(Damping(1.0, beta=2.0), tank_length=3.0, depth=0.1, gravity=9.81)
+    smooth = DampingZone(Damping(1.0, beta=2.0), tank_end=3.0, depth=0.1, gravity=9.81)
     rate = 2.0 * math.sqrt(9.81 / 0.1)  # beta sqrt(g/d) at the end wall
     f = smooth.factor(x, 0.01)
     assert f[:2] == pytest.approx([1.0, 1.0])  # no jump at the zone entrance
