@@ -96,18 +96,24 @@ class PressureSolver:
         self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
         self.rtol = self.ksp.getTolerances()[0]
         # The AMG hierarchy of one step preconditions the next ones well (particles move little):
-        # it is rebuilt every `reuse_setup` solves (`solver.amg_reuse`), when the number of unknowns changes, when the
-        # iterations grow past twice those right after the last rebuild, or when a solve fails.
+        # it is rebuilt every `reuse_setup` solves (`solver.amg_reuse`), when the number of unknowns changes, when
+        # any row changed between a Dirichlet row (P = 0) and a PPE row since the last rebuild (the old hierarchy
+        # then holds an identity where the matrix has a Laplacian, or the reverse: a one-step-old hierarchy took
+        # 60 iterations where a fresh one takes 7 in the dam break; docs/validation.md), when the iterations grow
+        # past twice those right after the last rebuild, or when a solve fails.
         self.reuse_setup = max(int(reuse_setup), 1)
         self._since_setup = 0
         self._setup_iterations = 0
         self._last_iterations = 0
+        self._setup_fixed: np.ndarray | None = None  # the Dirichlet rows at the last rebuild
+        self._fixed: np.ndarray | None = None  # those of the current solve
 
-    def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray, SolveStats]:
+    def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray,
+              fixed: np.ndarray | None = None) -> tuple[np.ndarray, SolveStats]:
         """Solve A p = rhs for this rank's rows, given as PETSc's two blocks: the diagonal block (columns
         local to this rank's rows) and the off-diagonal block (global columns), each (indptr, columns,
         values) with indices of PETSc.IntType and every row sorted (`ppe_assembly.assemble_ppe_blocks`);
-        `guess` is the previous pressure. PETSc takes the arrays as they are
+        `guess` is the previous pressure; `fixed` marks the Dirichlet rows (P = 0). PETSc takes the arrays as they are
         (MatCreateMPIAIJWithSplitArrays; on one rank MatCreateSeqAIJWithArrays, the diagonal block
         alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
         matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
@@ -127,7 +133,8 @@ class PressureSolver:
         b.array[:] = rhs
         x = self.matrix.createVecRight()
         x.array[:] = guess
-        rebuild = (resized or self._since_setup >= self.reuse_setup
+        self._fixed = fixed
+        rebuild = (resized or self._since_setup >= self.reuse_setup or self._rows_changed(fixed)
                    or self._last_iterations > max(2 * self._setup_iterations, self._setup_iterations + 3))
         try:
             setup, solve = self._solve(b, x, rebuild)
@@ -149,6 +156,14 @@ class PressureSolver:
         b.destroy()
         x.destroy()
         return result, stats
+
+    def _rows_changed(self, fixed: np.ndarray | None) -> bool:
+        """Whether any rank's Dirichlet rows differ from those at the last rebuild (collective)."""
+        if fixed is None:
+            return False
+        mine = self._setup_fixed is None or self._setup_fixed.shape != fixed.shape or \
+            bool(np.any(self._setup_fixed != fixed))
+        return self.comm.tompi4py().allreduce(int(mine)) > 0 if self.comm.getSize() > 1 else mine
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
@@ -172,6 +187,7 @@ class PressureSolver:
         if rebuild:
             self._since_setup = 0
             self._setup_iterations = self.ksp.getIterationNumber()
+            self._setup_fixed = None if self._fixed is None else self._fixed.copy()
         self._since_setup += 1
         return t1 - t0, t2 - t1
 
