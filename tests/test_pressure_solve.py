@@ -77,3 +77,16 @@ def test_the_history_counts_every_ppe_solve_of_a_step(scheme, solves):
     assert sum(row["ppe_iterations"] for row in sim.history) == sim.projection.solve_iterations
     assert all(row["ppe_iterations"] >= solves for row in sim.history)
     assert sim.ppe_iterations == sim.history[-1]["ppe_iterations"]
+
+
+def test_dam_break_iterations_stay_flat_through_the_impact():
+    # The surge reaches the wall at T = 3 (t = 0.26 s). Rows change between P = 0 and PPE rows every step
+    # there; a hierarchy built before the change held an identity where the matrix has a Laplacian row, and
+    # the lagged set-up took 15-20 iterations a solve at 20 across, 57 at 40 (docs/validation.md). With a new
+    # set-up at every such change: 7 a solve all through (measured 6.8-7.4). Bound 10: above what a fresh
+    # hierarchy needs, below what the stale one took.
+    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.35))
+    sim.run()
+    sim.close()
+    late = [row for row in sim.history if row["time"] > 0.2]
+    assert sum(r["ppe_iterations"] for r in late) / sum(r["ppe_solves"] for r in late) < 10
