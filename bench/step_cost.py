@@ -4,7 +4,7 @@ about 10 K, 40 K and 160 K particles.
     .venv/bin/python bench/step_cost.py [--steps N] [--warmup N] [--cases all|none|NAME,...]
                                         [--sizes 10000,40000,160000|none] [--json bench/step_cost.json]
 
-Cases (`CASES`, about 20 K fluid particles; the dam break 8.5 K at 40 across): still water under the paper's scheme (the reference every ratio is taken against, in
+Cases (`CASES`, about 20 K fluid particles; the dam break 12.8 K at 80 across): still water under the paper's scheme (the reference every ratio is taken against, in
 the same run) and under the default scheme, the flume (`solitary_flat`, its wave being made) and the
 dam break (the 2:1 column) under the default scheme and under `impact`. Each
 runs `warmup` steps (numba compilation, the first AMG set-up, the flow getting under way), then `steps`
@@ -40,8 +40,8 @@ CASES = {  # name -> scene
     "still_water/gui2015": lambda: pisph.load_case("still_water", scheme="gui2015", dx=0.005),  # 20 K fluid
     "still_water/pisph": lambda: pisph.load_case("still_water", scheme="pisph", dx=0.005),
     "solitary_flat/pisph": lambda: pisph.load_case("solitary_flat", scheme="pisph"),  # 20 K fluid
-    "dam_break/pisph": lambda: pisph.load_case("dam_break", scheme="pisph", dx=0.146 / 40),  # 8.5 K fluid
-    "dam_break/impact": lambda: pisph.load_case("dam_break", scheme="impact", dx=0.146 / 40),
+    "dam_break/pisph": lambda: pisph.load_case("dam_break", scheme="pisph", dx=0.146 / 80),  # 12.8 K fluid
+    "dam_break/impact": lambda: pisph.load_case("dam_break", scheme="impact", dx=0.146 / 80),
 }
 REFERENCE = "still_water/gui2015"
 

@@ -109,11 +109,13 @@ class PressureSolver:
         self._fixed: np.ndarray | None = None  # those of the current solve
 
     def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray,
-              fixed: np.ndarray | None = None) -> tuple[np.ndarray, SolveStats]:
+              fixed: np.ndarray | None = None, follow: bool = False) -> tuple[np.ndarray, SolveStats]:
         """Solve A p = rhs for this rank's rows, given as PETSc's two blocks: the diagonal block (columns
         local to this rank's rows) and the off-diagonal block (global columns), each (indptr, columns,
         values) with indices of PETSc.IntType and every row sorted (`ppe_assembly.assemble_ppe_blocks`);
-        `guess` is the previous pressure; `fixed` marks the Dirichlet rows (P = 0). PETSc takes the arrays as they are
+        `guess` is the previous pressure; `fixed` marks the Dirichlet rows (P = 0); `follow`: a solve that
+        follows the last one with a matrix close to it (the density correction of the same step), which takes
+        the last one's AMG hierarchy and leaves the rebuild record alone. PETSc takes the arrays as they are
         (MatCreateMPIAIJWithSplitArrays; on one rank MatCreateSeqAIJWithArrays, the diagonal block
         alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
         matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
@@ -134,10 +136,11 @@ class PressureSolver:
         x = self.matrix.createVecRight()
         x.array[:] = guess
         self._fixed = fixed
-        rebuild = (resized or self._since_setup >= self.reuse_setup or self._rows_changed(fixed)
-                   or self._last_iterations > max(2 * self._setup_iterations, self._setup_iterations + 3))
+        rebuild = resized or (not follow and (self._since_setup >= self.reuse_setup or self._rows_changed(fixed) or
+                                              self._last_iterations > max(2 * self._setup_iterations,
+                                                                          self._setup_iterations + 3)))
         try:
-            setup, solve = self._solve(b, x, rebuild)
+            setup, solve = self._solve(b, x, rebuild, follow)
         except PETSc.Error:
             if rebuild:
                 raise self._failure() from None
@@ -147,12 +150,13 @@ class PressureSolver:
             self.ksp.destroy()
             self.ksp = self._make_ksp()
             try:
-                setup, solve = self._solve(b, x, True)
+                setup, solve = self._solve(b, x, True, follow)
             except PETSc.Error:
                 raise self._failure() from None
         result = x.array.copy()
         stats = SolveStats(self.ksp.getIterationNumber(), self.ksp.getResidualNorm(), setup, solve, matrix_seconds)
-        self._last_iterations = stats.iterations
+        if not follow:
+            self._last_iterations = stats.iterations
         b.destroy()
         x.destroy()
         return result, stats
@@ -176,7 +180,7 @@ class PressureSolver:
         """The unknowns were renumbered: the next solve builds a new preconditioner."""
         self._since_setup = self.reuse_setup
 
-    def _solve(self, b, x, rebuild: bool) -> tuple[float, float]:
+    def _solve(self, b, x, rebuild: bool, follow: bool = False) -> tuple[float, float]:
         self.ksp.getPC().setReusePreconditioner(not rebuild)
         t0 = perf_counter()
         self.ksp.setOperators(self.matrix)
@@ -184,11 +188,14 @@ class PressureSolver:
         t1 = perf_counter()
         self.ksp.solve(b, x)
         t2 = perf_counter()
-        if rebuild:
+        if rebuild and not follow:
             self._since_setup = 0
             self._setup_iterations = self.ksp.getIterationNumber()
             self._setup_fixed = None if self._fixed is None else self._fixed.copy()
-        self._since_setup += 1
+        if rebuild and follow:
+            self._since_setup = self.reuse_setup  # the hierarchy is the follower's: the next solve makes its own
+        if not follow:
+            self._since_setup += 1
         return t1 - t0, t2 - t1
 
     def _failure(self) -> SimulationError:

@@ -53,11 +53,8 @@ class Projection:
         self.kernel = kernel_id(scene.kernel)
         self.h = scene.h
         self.support = SUPPORT_RADIUS * self.h
-        # One solver, and so one AMG hierarchy and one reuse record, for each kind of solve: the two solves
-        # of a step have different operators and right-hand sides, and a hierarchy shared between them was
-        # rebuilt on the wrong one's iterations (docs/validation.md#the-pressure-solve).
-        self.solver = self._make_solver()
-        self.density_solver = self._make_solver() if scheme.ppe_source == "divergence_free" else None
+        self.solver = PressureSolver(scheme.ksp_rtol, scheme.ksp_max_it, reuse_setup=scheme.amg_reuse,
+                                     comm=decomposition.comm)
         self.solves = 0  # PPE solves so far, and their GMRES iterations together
         self.solve_iterations = 0
         self._closed = False  # no free surface this step: pressure fixed at one particle
@@ -67,15 +64,6 @@ class Projection:
                         else self.divergence_free_source)
         self._positions = {"predicted": self.predicted_positions, "start": self.start_positions,
                            "filtered": self.filtered_positions}[scheme.operator_positions]
-
-    def _make_solver(self) -> PressureSolver:
-        scheme = self.scheme
-        return PressureSolver(scheme.ksp_rtol, scheme.ksp_max_it, reuse_setup=scheme.amg_reuse,
-                              comm=self.decomposition.comm)
-
-    @property
-    def solvers(self) -> list[PressureSolver]:
-        return [s for s in (self.solver, self.density_solver) if s is not None]
 
     def list_radius(self, max_speed: float, dt: float) -> float:
         """Neighbour-list radius: the support plus twice the distance the fastest particle can travel
@@ -110,8 +98,8 @@ class Projection:
         [surface] = self._local(total, surface[:n] | spray)
         with self.timers.stage("operators"):
             weight_sum, wall_constant = self.wall_condition(p, nl, xg, zg, surface, dt)
-        pressure = self._solve(self.solver, p, nl, xg, zg, volume, coefficient, surface, source, weight_sum,
-                               wall_constant, p.p, n)
+        pressure = self._solve(p, nl, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p,
+                               n)
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, xg, zg, p.kind, pressure, weight_sum,
                                       wall_constant, self.h, self.kernel)
@@ -243,8 +231,8 @@ class Projection:
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
                                                      np.zeros(len(p)))
-        q = self._solve(self.density_solver, p, nl, p.x, p.z, volume, coefficient, surface, source, weight_sum,
-                        wall_constant, None, n)
+        q = self._solve(p, nl, p.x, p.z, volume, coefficient, surface, source, weight_sum, wall_constant, None, n,
+                        follow=True)
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, p.x, p.z, p.kind, q, weight_sum, wall_constant, self.h,
                                       self.kernel)
@@ -276,10 +264,11 @@ class Projection:
             surface[fluid[np.argmin(p.gid[fluid])]] = True
         return source
 
-    def _solve(self, solver, p, nl, x, z, volume, coefficient, surface, source, weight_sum, wall_constant, guess,
-               n) -> np.ndarray:
+    def _solve(self, p, nl, x, z, volume, coefficient, surface, source, weight_sum, wall_constant, guess, n,
+               follow: bool = False) -> np.ndarray:
         """Assemble and solve the PPE for the owned fluid particles; pressure of the owned and halo
-        fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`)."""
+        fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). `follow`: the density
+        correction, solved with the step's AMG hierarchy (`PressureSolver.solve`)."""
         total = len(p)
         with self.timers.stage("ppe_assembly"):
             unknown = np.flatnonzero(p.kind[:n] == FLUID)
@@ -292,7 +281,7 @@ class Projection:
                                                      surface, row_of, weight_sum, wall_constant, source, unknown,
                                                      self.h, self.kernel, self._moment_floor, offset, INDEX_SAMPLE)
         initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
-        solution, stats = solver.solve(diagonal, off, rhs, initial, fixed=surface[unknown])
+        solution, stats = self.solver.solve(diagonal, off, rhs, initial, fixed=surface[unknown], follow=follow)
         self.timers.add("ppe_assembly", stats.matrix_seconds)
         self.timers.add("amg_setup", stats.setup_seconds)
         self.timers.add("krylov_solve", stats.solve_seconds)
@@ -337,5 +326,4 @@ class Projection:
             return build_neighbour_list(anchor[0], anchor[1], self.support + 2.2 * moved)
 
     def destroy(self) -> None:
-        for solver in self.solvers:
-            solver.destroy()
+        self.solver.destroy()

@@ -164,8 +164,7 @@ class Simulation:
                 owned = decomposition.rebalance(owned)
             if self.step_count % REORDER_EVERY == 0 or decomposition.moved:
                 owned = owned.take(spatial_order(owned.x, owned.z, 2.0 * sc.h))
-                for solver in self.projection.solvers:
-                    solver.invalidate()  # the unknowns were renumbered
+                self.projection.solver.invalidate()  # the unknowns were renumbered
         with self.timers.stage("other"):
             fluid = owned.kind == FLUID
             speed = np.sqrt(owned.u[fluid] ** 2 + owned.w[fluid] ** 2)
