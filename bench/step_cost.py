@@ -2,13 +2,13 @@
 about 10 K, 40 K and 160 K particles.
 
     .venv/bin/python bench/step_cost.py [--steps N] [--warmup N] [--cases all|none|NAME,...]
-                                        [--sizes 10000,40000,160000|none] [--json bench/step_cost.json]
+                                        [--rounds N] [--sizes 10000,40000,160000|none] [--json bench/step_cost.json]
 
 Cases (`CASES`, about 20 K fluid particles; the dam break 12.8 K at 80 across): still water under the paper's scheme (the reference every ratio is taken against, in
 the same run) and under the default scheme, the flume (`solitary_flat`, its wave being made) and the
 dam break (the 2:1 column) under the default scheme and under `impact`. Each
-runs `warmup` steps (numba compilation, the first AMG set-up, the flow getting under way), then `steps`
-timed steps. Sizes: the still_water case rescaled, twice as long as deep. Prints a table and writes
+runs `warmup` steps (numba compilation, the first AMG set-up, the flow getting under way), then `rounds`
+rounds of `steps` timed steps, the cases in turn; each case's best round is reported. Sizes: the still_water case rescaled, twice as long as deep. Prints a table and writes
 JSON. This is a benchmark, not a test: it never fails on a time.
 """
 from __future__ import annotations
@@ -46,10 +46,7 @@ CASES = {  # name -> scene
 REFERENCE = "still_water/gui2015"
 
 
-def measure(scene: pisph.Scene, steps: int, warmup: int) -> dict:
-    sim = pisph.Simulation(scene)
-    for _ in range(warmup):
-        sim.step()
+def _timed(sim, steps: int) -> dict:
     sim.timers.reset()
     iterations = []
     t0 = time.perf_counter()
@@ -60,18 +57,39 @@ def measure(scene: pisph.Scene, steps: int, warmup: int) -> dict:
     split = {name: 1e3 * sim.timers.seconds[name] / steps for name in STAGES}
     split["other"] += 1e3 * total / steps - sum(split.values())  # what the stage timers did not see
     n_total = len(sim.particles)
-    sim.close()
-    return {"scene": scene.name, "scheme": scene.numerics.name, "n_fluid": int(sim.diagnostics()["n_fluid"]),
-            "n_particles": n_total, "steps": steps, "warmup": warmup, "t_start": sim.time,
-            "ms_per_step": 1e3 * total / steps, "split_ms": split,
-            "us_per_particle_step": 1e6 * total / steps / n_total,
+    return {"n_particles": n_total, "steps": steps, "t_start": sim.time, "ms_per_step": 1e3 * total / steps,
+            "split_ms": split, "us_per_particle_step": 1e6 * total / steps / n_total,
             "mean_gmres_iterations": sum(iterations) / len(iterations)}
+
+
+def measure(scenes: dict[str, pisph.Scene], steps: int, warmup: int, rounds: int) -> list[dict]:
+    """Each scene warmed up, then `rounds` rounds in which every scene runs `steps` timed steps in turn (the
+    host's speed drifts over minutes: interleaving puts every case under the same drift); per case the
+    round with the least time per particle-step, and the time of every round."""
+    sims = {name: pisph.Simulation(scene) for name, scene in scenes.items()}
+    for sim in sims.values():
+        for _ in range(warmup):
+            sim.step()
+    by_round = {name: [] for name in sims}
+    for _ in range(rounds):
+        for name, sim in sims.items():
+            by_round[name].append(_timed(sim, steps))
+    rows = []
+    for name, sim in sims.items():
+        best = min(by_round[name], key=lambda r: r["us_per_particle_step"])
+        scene = scenes[name]
+        rows.append({"case": name, "scene": scene.name, "scheme": scene.numerics.name,
+                     "n_fluid": int(sim.diagnostics()["n_fluid"]), "warmup": warmup, **best,
+                     "rounds_us_per_particle_step": [r["us_per_particle_step"] for r in by_round[name]]})
+        sim.close()
+    return rows
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=30)
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--cases", default="all")
     parser.add_argument("--sizes", default="10000,40000,160000")
     parser.add_argument("--json", default=str(Path(__file__).with_suffix(".json")))
@@ -79,9 +97,9 @@ def main() -> None:
     names = list(CASES) if args.cases == "all" else [] if args.cases == "none" else args.cases.split(",")
     if names and REFERENCE not in names:
         names.insert(0, REFERENCE)
-    rows = [{"case": name, **measure(CASES[name](), args.steps, args.warmup)} for name in names]
+    rows = measure({name: CASES[name]() for name in names}, args.steps, args.warmup, args.rounds)
     sizes = [] if args.sizes == "none" else [int(n) for n in args.sizes.split(",")]
-    rows += [{"case": f"still_water/{n}", **measure(scene_for(n), args.steps, min(args.warmup, 3))} for n in sizes]
+    rows += measure({f"still_water/{n}": scene_for(n) for n in sizes}, args.steps, min(args.warmup, 3), args.rounds)
     reference = next((r["us_per_particle_step"] for r in rows if r["case"] == REFERENCE), None)
     header = f"{'case':>22} {'fluid':>7} {'all':>7} {'ms/step':>8} " + " ".join(f"{s[:10]:>10}" for s in STAGES) + \
              f" {'us/p-step':>9} {'ratio':>6} {'GMRES it':>8}"
