@@ -49,6 +49,7 @@ class Simulation:
             raise SceneError("porous: porous zones have geometry but no material or drag yet; a scene with them "
                              "cannot be run")
         self.scene = scene
+        self.scheme = scene.numerics  # the scheme with the scene's tuning values
         self.decomposition = Decomposition(comm, period=scene.tank.length if scene.tank.periodic else None)
         self.decomposition.band = scene.dx
         # Every rank builds the whole (deterministic) initial set and keeps its slab.
@@ -70,7 +71,7 @@ class Simulation:
                              else math.inf)
         # Stages after the projection: only what the scene needs.
         self._post_stages: list[Callable[[NeighbourList, float], None]] = []
-        if scene.numerics.shifting:
+        if self.scheme.shifting:
             self._post_stages.append(self._shift)
         if self.bodies:
             self._post_stages.append(self._move_bodies)
@@ -226,8 +227,7 @@ class Simulation:
 
     # -- stages and checks -----------------------------------------------------------
     def _shift(self, nl: NeighbourList, dt: float) -> None:
-        p, sc, n = self.particles, self.scene, self.n_owned
-        scheme = sc.numerics
+        p, sc, n, scheme = self.particles, self.scene, self.n_owned, self.scheme
         with self.timers.stage("operators"):
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,
                                          np.full(len(p), sc.physics.rho0), p.kind, p.free_surface, sc.h,
