@@ -66,7 +66,14 @@ def build_particles(scene: Scene) -> Particles:
     p.normal_x[n_fluid:] = bnx
     p.normal_z[n_fluid:] = bnz
     p.body[n_fluid:] = bbody
+    p.zone[:] = -1
+    p.zone[:n_fluid] = regions_containing(scene.porous.zones, fx, fz)
     return p
+
+
+def open_region(scene: Scene):
+    """is_open(x, z): which points lie in the scene's open region (the tank less its solids)."""
+    return _Lattice(scene).open
 
 
 def _whole(value: float, dx: float, key: str, origin: float = 0.0) -> int:

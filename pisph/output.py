@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-SNAPSHOT_FIELDS = ("x", "z", "u", "w", "p", "rho", "kind", "free_surface", "gid")
+SNAPSHOT_FIELDS = ("x", "z", "u", "w", "p", "rho", "kind", "free_surface", "gid", "zone")
 SERIES_COLUMNS = ("step", "time", "dt", "ppe_solves", "ppe_iterations", "kinetic_energy", "potential_energy",
                   "volume", "max_speed", "front_x", "wall_penetration")
 

@@ -49,20 +49,25 @@ from .particles import FLUID
 
 
 @njit(cache=True, inline="always")
-def _pair(x, z, volume, coefficient, a, b, h, kernel, eta2):
-    """(rx, rz, r, dW/dr, k_ab) of the pair (a, b), r = r_a - r_b; k_ab of Eq. (20), 0 outside the support.
+def _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2):
+    """(rx, rz, r, dW/dr, k_ab, k_ab c_a / c_ab) of the pair (a, b), r = r_a - r_b; k_ab of Eq. (20), 0 outside
+    the support.
 
     k_ab = -V_b 2 c_ab (r . grad W)/(r^2 + eta^2), c_ab = 2 c_a c_b / (c_a + c_b) the harmonic mean of the
-    coefficients (the flux form of a jump in c); with c = 1/rho this is Eq. (20)'s m_b 8/(rho_a + rho_b)^2."""
+    coefficients (the flux form of a jump in c); with c = 1/rho this is Eq. (20)'s m_b 8/(rho_a + rho_b)^2.
+    A solid neighbour carries the fluid particle's coefficient (c_ab = c_a): it stands for the fluid's
+    pressure field beyond the wall (`wall_pressure.py`), not for a material of its own. The last value,
+    the pair at a's own coefficient, is what the first-moment correction removes (see `_row`)."""
     rx = x[a] - x[b]
     rz = z[a] - z[b]
     dist = math.sqrt(rx * rx + rz * rz)
     dw = kernel_derivative(dist, h, kernel)
     if dw == 0.0:
-        return rx, rz, dist, dw, 0.0
+        return rx, rz, dist, dw, 0.0, 0.0
     ca = coefficient[a]
-    cb = coefficient[b]
-    return rx, rz, dist, dw, -volume[b] * 4.0 * ca * cb / (ca + cb) * dist * dw / (dist * dist + eta2)
+    cb = coefficient[b] if kind[b] == FLUID else ca
+    own = -volume[b] * 2.0 * ca * dist * dw / (dist * dist + eta2)
+    return rx, rz, dist, dw, own * 2.0 * cb / (ca + cb), own
 
 
 @njit(cache=True)
@@ -91,18 +96,20 @@ def _row(a, offsets, indices, x, z, volume, coefficient, kind, free_surface, row
     scale = 0.0
     # moment_floor >= 0: the Laplacian made exact for a linear pressure (first-moment correction):
     # k_ab -> k_ab + V_b m_a . L_a grad_a W_ab, m_a = sum_b k_ab r_ab, L_a the renormalisation of the
-    # corrected gradient (its eigenvalues floored at moment_floor).
+    # corrected gradient (its eigenvalues floored at moment_floor). m_a is taken at a's own coefficient: on
+    # a lattice it vanishes then, and across a jump in c the term (grad c) . grad P, which the harmonic
+    # pair coefficients carry, is kept rather than corrected away.
     mx = mz = 0.0
     l11 = l12 = l22 = 0.0
     if moment_floor >= 0.0:
         m11 = m12 = m22 = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
-            rx, rz, dist, dw, coef = _pair(x, z, volume, coefficient, a, b, h, kernel, eta2)
+            rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
             if dw == 0.0:
                 continue
-            mx += coef * rx
-            mz += coef * rz
+            mx += own * rx
+            mz += own * rz
             f = volume[b] * dw / dist
             m11 -= f * rx * rx
             m12 -= f * rx * rz
@@ -115,7 +122,7 @@ def _row(a, offsets, indices, x, z, volume, coefficient, kind, free_surface, row
             b = indices[k]
             if (kind[b] == FLUID) != (sweep == 0):
                 continue
-            rx, rz, dist, dw, coef = _pair(x, z, volume, coefficient, a, b, h, kernel, eta2)
+            rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
             if dw == 0.0:
                 continue
             scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
@@ -228,3 +235,28 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
         d_ptr[r + 1] = d
         o_ptr[r + 1] = o
     return (d_ptr, d_col[:d], d_val[:d]), (o_ptr, o_col[:o], o_val[:o]), rhs
+
+
+@njit(cache=True)
+def coefficient_jump_flux(offsets, indices, x, z, u, w, volume, coefficient, kind, h, kernel, n_out):
+    """J_a = sum_b (k_ab - k~_ab) (u_a + u_b)/2 . r_ab over the fluid neighbours, k~_ab the pair at a's own
+    coefficient (`_pair`): the part of the PPE's rows that a jump in the coefficient c makes, applied to the
+    velocity field u instead of the pressure. It is zero where c is uniform. A divergence-free source
+    S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt is then the flux form of div(c rho0 u*)/dt that the matrix's
+    own pair weights make, so that rho0 u*/dt = grad P, a hydrostatic state with any c, is solved exactly."""
+    eta2 = (0.1 * h) ** 2
+    out = np.zeros(n_out)
+    for a in range(n_out):
+        if kind[a] != FLUID:
+            continue
+        total = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if kind[b] != FLUID:
+                continue
+            rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
+            if dw == 0.0:
+                continue
+            total += (coef - own) * (0.5 * (u[a] + u[b]) * rx + 0.5 * (w[a] + w[b]) * rz)
+        out[a] = total
+    return out

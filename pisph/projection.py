@@ -1,10 +1,12 @@
 """One ISPH time step: the projection method of METHOD section 2 (Shao & Lo 2003), stage by stage.
 
   predict        u* = u_n + (g + nu lap u_n + f) dt,  r* = r_n + u* dt                  (Eq. 7-9)
+  porous drag    in a porous zone u* -> u*/(1 + dt a), c -> c/(1 + dt a)                 (Eq. 4, `porous_drag.py`)
   free surface   rho* = sum_b m_b W(r*_ab) < ratio rho0 (or an open umbrella) -> P = 0    (Eq. 16, section 5.1)
   PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt                 (Eq. 10)
   wall condition P_s of every solid particle from the fluid around it                    (`wall_pressure.py`)
   solve          div(c grad P) = S, c = 1/rho0                                           (Eq. 20, `pressure_solve.py`)
+  interface      P of the band along a porous zone's edge Shepard-averaged        (section 5.5, `porous_interface.py`)
   correct        u_{n+1} = u* - c grad(P) dt                                              (Eq. 11-12)
   move           r_{n+1} = r_n + (u_{n+1} + u_n) dt / 2, or r_n + u_{n+1} dt              (Eq. 13)
   density        (divergence-free schemes) a second solve moves the particles back to rho0 (Hu & Adams 2007)
@@ -31,8 +33,11 @@ from . import operators
 from .free_surface import detect_free_surface, open_umbrella, unanchored_clusters
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, build_neighbour_list
+from .geometry import open_region
 from .particles import FIXED, FLUID, Particles
-from .ppe_assembly import assemble_ppe_blocks
+from .porous_drag import PorousDrag
+from .porous_interface import InterfaceTreatment
+from .ppe_assembly import assemble_ppe_blocks, coefficient_jump_flux
 from .pressure_solve import INDEX_SAMPLE, PressureSolver
 from .profiling import StageTimers
 from .scene import Scene
@@ -64,6 +69,15 @@ class Projection:
                         else self.divergence_free_source)
         self._positions = {"predicted": self.predicted_positions, "start": self.start_positions,
                            "filtered": self.filtered_positions}[scheme.operator_positions]
+        # porous stages, only where the scene has zones
+        self.drag = PorousDrag(scene) if scene.porous else None
+        self._factor = None  # the step's 1/(1 + dt a) with porous zones
+        # the divergence-free source in the flux form of the variable-coefficient matrix (`porous_source`)
+        self._jump_source = bool(scene.porous) and scheme.ppe_source == "divergence_free"
+        if self._jump_source:
+            self._source = self.porous_divergence_free_source
+        self.interface = (InterfaceTreatment(scene, open_region(scene))
+                          if scene.porous and scene.porous.interface_treatment else None)
 
     def list_radius(self, max_speed: float, dt: float) -> float:
         """Neighbour-list radius: the support plus twice the distance the fastest particle can travel
@@ -82,17 +96,22 @@ class Projection:
             nl = build_neighbour_list(p.x, p.z, self.list_radius(max_speed, dt))
         anchor = (p.x.copy(), p.z.copy())
         u_star, w_star = self.predict(p, nl, n, dt)
+        if self.drag is not None:
+            u_star, w_star, coefficient = self.porous_drag(p, dt, u_star, w_star, coefficient)
         x_star, z_star = p.x + u_star * dt, p.z + w_star * dt
         nl = self.cover(nl, anchor, x_star, z_star)
+        xg, zg = self._positions(p, nl, anchor, x_star, z_star, u_star, w_star, dt, n)
+        nl = self.cover(nl, anchor, xg, zg)
         with self.timers.stage("operators"):
             rho_star = operators.predicted_density(nl.offsets, nl.indices, x_star, z_star, p.mass, p.kind, self.h,
                                                    self.kernel, n, self.scene.physics.gravity * dt * dt)
             surface = self.free_surface(p, nl, x_star, z_star, rho_star, n)
             source = self._source(p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n)
+            if self._jump_source:
+                source = source - self.coefficient_jump_source(p, nl, xg, zg, u_star, w_star, volume, coefficient,
+                                                               dt, n)
             source = self._closed_domain(surface, source, p, n)
         rho_star, surface = self._local(total, rho_star, surface)
-        xg, zg = self._positions(p, nl, anchor, x_star, z_star, u_star, w_star, dt, n)
-        nl = self.cover(nl, anchor, xg, zg)
         with self.timers.stage("operators"):
             spray = unanchored_clusters(nl.offsets, nl.indices, xg, zg, p.kind, surface, self.support, n)
         [surface] = self._local(total, surface[:n] | spray)
@@ -100,6 +119,8 @@ class Projection:
             weight_sum, wall_constant = self.wall_condition(p, nl, xg, zg, surface, dt)
         pressure = self._solve(p, nl, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p,
                                n)
+        if self.interface is not None:
+            pressure = self.interface_pressure(p, nl, xg, zg, pressure, surface, volume, weight_sum, wall_constant, n)
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, xg, zg, p.kind, pressure, weight_sum,
                                       wall_constant, self.h, self.kernel)
@@ -127,6 +148,28 @@ class Projection:
         fluid = p.kind == FLUID
         return np.where(fluid, p.u + ax * dt, p.u), np.where(fluid, p.w + (az - physics.gravity) * dt, p.w)
 
+    def porous_drag(self, p: Particles, dt: float, u_star, w_star, coefficient):
+        """In a porous zone: u* -> u*/(1 + dt a) and c -> c/(1 + dt a), a the Darcy-Forchheimer drag at |u_n|
+        (Eq. 4, point-implicit; `porous_drag.py`). Every particle's zone comes from its position."""
+        self.drag.locate(p)
+        self._factor = factor = self.drag.implicit_factor(p, dt)
+        return u_star * factor, w_star * factor, coefficient * factor
+
+    def interface_pressure(self, p, nl, x, z, pressure, surface, volume, weight_sum, wall_constant, n):
+        """P of the band along the porous interface replaced by its Shepard average over the band
+        (`porous_interface.py`), with each neighbour's pressure carried to the particle by the particle's
+        corrected gradient (walls from the wall condition); the halo's band pressures refreshed."""
+        with self.timers.stage("operators"):
+            band = self.interface.band(x, z, p.kind)
+            extrapolate_wall_pressure(nl.offsets, nl.indices, x, z, p.kind, pressure, weight_sum, wall_constant,
+                                      self.h, self.kernel)
+            gx, gz = operators.pressure_gradient_corrected(nl.offsets, nl.indices, x, z, pressure, volume,
+                                                           np.ones(len(p)), p.kind, self.h, self.kernel, n,
+                                                           self.scheme.gradient_floor)
+            smoothed = self.interface.smooth(nl, x, z, pressure, gx, gz, band, surface, self.h, self.kernel, n)
+        [pressure] = self._local(len(p), smoothed)
+        return pressure
+
     def free_surface(self, p, nl, x_star, z_star, rho_star, n) -> np.ndarray:
         """Surface particles of the owned fluid: rho* < ratio rho0 (section 5.1), and with the umbrella
         test also a particle with nothing over it (Marrone et al. 2010; `free_surface.open_umbrella`)."""
@@ -147,6 +190,24 @@ class Projection:
         return operators.velocity_divergence(nl.offsets, nl.indices, x_star, z_star, u_star, w_star, p.mass,
                                              np.full(len(p), self.scene.physics.rho0), p.kind, self.h, self.kernel,
                                              n) / dt
+
+    def porous_divergence_free_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
+        """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (the
+        drag's u*/(1 + dt a) divided back), the first part here and J, the coefficient's jump, in
+        `coefficient_jump_source` at the matrix's positions. The plain div(u*/(1 + dt a))/dt differs from it
+        by a discretisation error where c jumps: measured in still water beside a porous block
+        (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
+        K_p = 1e-10 m^2."""
+        factor = self._factor
+        return factor[:n] * self.divergence_free_source(p, nl, x_star, z_star, u_star / factor, w_star / factor,
+                                                        volume, rho_star, dt, n)
+
+    def coefficient_jump_source(self, p, nl, x, z, u_star, w_star, volume, coefficient, dt, n):
+        """rho0 J(u*)/dt (`ppe_assembly.coefficient_jump_flux`), u* before the drag, at the matrix's positions."""
+        factor = self._factor
+        jump = coefficient_jump_flux(nl.offsets, nl.indices, x, z, u_star / factor, w_star / factor, volume,
+                                     coefficient, p.kind, self.h, self.kernel, n)
+        return self.scene.physics.rho0 * jump / dt
 
     # -- where the PPE and the gradient are evaluated ----------------------------------
     def predicted_positions(self, p, nl, anchor, x_star, z_star, u_star, w_star, dt, n):

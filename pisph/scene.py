@@ -19,7 +19,10 @@ import numpy as np
 
 from .errors import SceneError
 from .kernels import KERNEL_IDS
+from .porous import Porous
+from .regions import Region
 from .schemes import DEFAULT_SCHEME, Scheme, get_scheme
+from .timestep import choose_dt
 from .wave_maker import THEORIES
 
 # h/dx: below 1.0 the kernel sees too few neighbours; at 2.0 the dam-break surge tip went through the
@@ -118,73 +121,6 @@ class Tank:
         heights = np.array([piece.z for piece in pieces])
         k = np.clip(np.searchsorted(ends, np.asarray(x, dtype=float), side="left"), 0, len(pieces) - 1)
         return heights[k]
-
-
-@dataclass(frozen=True)
-class Region:
-    """A rectangle (x_min, x_max, z_min, z_max) or a polygon (`points`, [[x, z], ...], either orientation)."""
-
-    x_min: float | None = None
-    x_max: float | None = None
-    z_min: float | None = None
-    z_max: float | None = None
-    points: tuple[tuple[float, ...], ...] = ()
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        box = (self.x_min, self.x_max, self.z_min, self.z_max)
-        what = f"region {self.name}" if self.name else "region"
-        if self.points:
-            if any(v is not None for v in box):
-                raise SceneError(f"{what}: give either x_min/x_max/z_min/z_max or points, not both")
-            if len(self.points) < 3 or any(len(p) != 2 or not all(math.isfinite(c) for c in p) for p in self.points):
-                raise SceneError(f"{what}: points must be three or more [x, z] pairs of finite numbers")
-            if abs(self.signed_area) <= 0.0:
-                raise SceneError(f"{what}: the polygon has no area")
-        else:
-            if any(v is None or not math.isfinite(v) for v in box):
-                raise SceneError(f"{what}: a rectangle needs finite x_min, x_max, z_min and z_max")
-            if not (self.x_max > self.x_min and self.z_max > self.z_min):
-                raise SceneError(f"{what}: x_max must exceed x_min and z_max z_min, got x[{self.x_min}, {self.x_max}] "
-                                 f"z[{self.z_min}, {self.z_max}]")
-
-    @property
-    def vertices(self) -> np.ndarray:
-        """(k, 2) corners, counter-clockwise."""
-        if self.points:
-            corners = np.array(self.points, dtype=float)
-        else:
-            corners = np.array([[self.x_min, self.z_min], [self.x_max, self.z_min], [self.x_max, self.z_max],
-                                [self.x_min, self.z_max]])
-        if _signed_area(corners) < 0:
-            corners = corners[::-1].copy()
-        return corners
-
-    @property
-    def signed_area(self) -> float:
-        return _signed_area(np.array(self.points, dtype=float)) if self.points else \
-            (self.x_max - self.x_min) * (self.z_max - self.z_min)
-
-    def bounds(self) -> tuple[float, float, float, float]:
-        v = self.vertices
-        return float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max())
-
-    def contains(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Which points lie inside (even-odd rule; points exactly on an edge may fall either way)."""
-        v = self.vertices
-        x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
-        inside = np.zeros(x.shape, bool)
-        for (x0, z0), (x1, z1) in zip(v, np.roll(v, -1, axis=0)):
-            crosses = (z0 > z) != (z1 > z)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                at = x0 + (z - z0) * (x1 - x0) / (z1 - z0)
-            inside ^= crosses & (x < at)
-        return inside
-
-
-def _signed_area(corners: np.ndarray) -> float:
-    x, z = corners[:, 0], corners[:, 1]
-    return 0.5 * float(np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z))
 
 
 @dataclass(frozen=True)
@@ -386,7 +322,7 @@ class Scene:
     fluid: tuple[FluidBlock, ...] = ()  # rectangles of water
     water_level: float | None = None  # still-water level [m]: water everywhere below it that is not solid
     blocks: tuple[Region, ...] = ()  # solid blocks on or above the floor
-    porous: tuple[Region, ...] = ()  # porous zones; they may overlap the water
+    porous: Porous = field(default_factory=Porous)  # porous zones (`porous.py`); they may overlap the water
     h_factor: float = 1.3  # h / dx
     kernel: str = "cubic_spline"
     courant: float = 0.2  # dt <= courant * h / max|u|
@@ -427,12 +363,16 @@ class Scene:
                                                  and tank.bottom < self.water_level <= tank.height):
             raise SceneError(f"water_level: {self.water_level!r} must lie above the lowest floor ({tank.bottom}) and "
                              f"not above the tank height ({tank.height})")
-        for key, regions in (("blocks", self.blocks), ("porous", self.porous)):
+        for key, regions in (("blocks", self.blocks), ("porous.zones", self.porous.zones)):
             for k, region in enumerate(regions):
                 if not self._inside_tank(*region.bounds()):
                     x0, x1, z0, z1 = region.bounds()
                     raise SceneError(f"{key}[{k}]: the region x[{x0:.6g}, {x1:.6g}] z[{z0:.6g}, {z1:.6g}] lies outside "
                                      f"the tank {box}")
+        self.porous.check_overlaps(0.5 * self.dx)
+        physics = self.physics
+        self.porous.check_stiffness(choose_dt(0.0, self.h, self.courant, math.hypot(physics.gravity, physics.body_force),
+                                              physics.nu, self.dt_max), physics.nu)
         if self.dx > min(self.tank.length, self.tank.height - self.tank.bottom) / 4:
             raise SceneError(f"dx: {self.dx} is too coarse for a tank of {self.tank.length} x {self.tank.height}")
         self.numerics  # noqa: B018 - the scheme exists and reads every tuning value the scene sets

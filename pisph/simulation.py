@@ -19,7 +19,7 @@ from .bodies import moving_bodies
 from .damping import DampingZone
 from .decomposition import Decomposition
 from .diagnostics import fluid_diagnostics
-from .errors import SceneError, SimulationError
+from .errors import SimulationError
 from .geometry import build_particles
 from .instruments import InstrumentSet
 from .neighbours import NeighbourList
@@ -45,9 +45,6 @@ class Simulation:
     communicator and writes output: give each its own `output_dir`)."""
 
     def __init__(self, scene: Scene, output_dir: str | Path | None = None, comm=None) -> None:
-        if scene.porous:
-            raise SceneError("porous: porous zones have geometry but no material or drag yet; a scene with them "
-                             "cannot be run")
         self.scene = scene
         self.scheme = scene.numerics  # the scheme with the scene's tuning values
         self.decomposition = Decomposition(comm, period=scene.tank.length if scene.tank.periodic else None)

@@ -12,7 +12,8 @@ from test_parallel import _mpirun, MPI_DIR
 CASE_I = {  # METHOD section 5: a 0.4 m porous bed below z = 0 from x = 3 m, 0.4 m of water over it
     "name": "case_i", "dx": 0.04, "t_end": 1.0, "water_level": 0.4,
     "tank": {"length": 46.0, "height": 0.52, "floor": [{"x_max": 3.0, "z": 0.0}, {"x_max": 46.0, "z": -0.4}]},
-    "porous": [{"x_min": 3.0, "x_max": 46.0, "z_min": -0.4, "z_max": 0.0, "name": "bed"}],
+    "porous": {"zones": [{"x_min": 3.0, "x_max": 46.0, "z_min": -0.4, "z_max": 0.0, "name": "bed",
+                          "porosity": 0.39, "d50": 0.0055}]},
 }
 CASE_II = {  # METHOD section 6: a tank from -4 m to 4 m, d = 0.106 m, a 0.13 x 0.065 m block at the origin
     "name": "case_ii", "dx": 0.005, "t_end": 1.0, "water_level": 0.106,
@@ -57,7 +58,7 @@ def test_case_i_tank_steps_down_into_the_bed():
     fluid = p.kind == FLUID
     # 75 columns over the solid floor with 10 rows, 1075 columns over the bed with 20 rows (10 in the bed)
     assert fluid.sum() == 75 * 10 + 1075 * 20
-    assert (regions_containing(scene.porous, p.x[fluid], p.z[fluid]) == 0).sum() == 1075 * 10
+    assert (regions_containing(scene.porous.zones, p.x[fluid], p.z[fluid]) == 0).sum() == 1075 * 10
     _check_walls(scene, p)
     s = 0.5 ** 0.5
     h = 0.5 * scene.dx
@@ -92,8 +93,10 @@ def test_case_ii_tank_starts_at_minus_4_m_with_a_block_at_the_origin():
 
 @pytest.mark.parametrize("changes,key", [
     ({"blocks": [{"x_min": 0.5, "x_max": 5.0, "z_min": 0.0, "z_max": 0.1}]}, "blocks[0]: the region"),
-    ({"porous": [{"points": [[0.0, 0.0], [0.1, 0.0], [0.1, 0.9]]}]}, "porous[0]: the region"),
-    ({"porous": [{"points": [[0.0, 0.0], [0.1, 0.0]]}]}, "points must be three or more"),
+    ({"porous": {"zones": [{"points": [[0.0, 0.0], [0.1, 0.0], [0.1, 0.9]], "porosity": 0.4, "d50": 0.01}]}},
+     "porous.zones[0]: the region"),
+    ({"porous": {"zones": [{"points": [[0.0, 0.0], [0.1, 0.0]], "porosity": 0.4, "d50": 0.01}]}},
+     "points must be three or more"),
     ({"blocks": [{"x_min": 0.5, "x_max": 0.4, "z_min": 0.0, "z_max": 0.1}]}, "x_max must exceed x_min"),
     ({"water_level": -0.5}, "water_level: -0.5 must lie above the lowest floor"),
     ({"tank": {"length": 1.0, "height": 0.6, "floor": [{"x_max": 0.5, "z": 0.0}]}}, "the last piece must end"),
