@@ -6,7 +6,8 @@ about 10 K, 40 K and 160 K particles.
 
 Cases (`CASES`, about 20 K fluid particles; the dam break 12.8 K at 80 across): still water under the paper's scheme (the reference every ratio is taken against, in
 the same run) and under the default scheme, the flume (`solitary_flat`, its wave being made) and the
-dam break (the 2:1 column) under the default scheme and under `impact`. Each
+dam break (the 2:1 column) under the default scheme and under `impact`, Case I (`porous_bed`) and the same
+scene with its bed as clear water (the porous stages' cost). Each
 runs `warmup` steps (numba compilation, the first AMG set-up, the flow getting under way), then `rounds`
 rounds of `steps` timed steps, the cases in turn; each case's best round is reported. Sizes: the still_water case rescaled, twice as long as deep. Prints a table and writes
 JSON. This is a benchmark, not a test: it never fails on a time.
@@ -42,6 +43,9 @@ CASES = {  # name -> scene
     "solitary_flat/pisph": lambda: pisph.load_case("solitary_flat", scheme="pisph"),  # 20 K fluid
     "dam_break/pisph": lambda: pisph.load_case("dam_break", scheme="pisph", dx=0.146 / 80),  # 12.8 K fluid
     "dam_break/impact": lambda: pisph.load_case("dam_break", scheme="impact", dx=0.146 / 80),
+    # Case I (22 K fluid) and the same scene with its bed as clear water: what the porous stages cost
+    "porous_bed/pisph": lambda: pisph.load_case("porous_bed"),
+    "porous_bed_no_zones/pisph": lambda: pisph.load_case("porous_bed", **{"porous.zones": []}),
 }
 REFERENCE = "still_water/gui2015"
 

@@ -1,5 +1,6 @@
 """Command line: `python -m pisph list | case NAME [key=value ...] | run SCENE.toml [key=value ...] | plot DIR
-| stability NAME [key=value ...]`.
+| stability NAME [key=value ...] | compare DIR DATA_DIR
+| study NAME`.
 
 `--out DIR` picks the output folder (default out/<scene name>). Options that
 start with a single dash (`-ksp_monitor`, `-log_view`, `-ksp_rtol 1e-6`) go to
@@ -71,6 +72,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out")
     plot = sub.add_parser("plot", help="plot the instruments of a finished run")
     plot.add_argument("directory", type=Path)
+    compare = sub.add_parser("compare", help="a finished run's free surface against measured profiles")
+    compare.add_argument("directory", type=Path)
+    compare.add_argument("data", type=Path, help="folder of measured eta(x) files (..._t<time>s.csv)")
+    study = sub.add_parser("study", help="a named set of runs with its plots and tables (studies.py)")
+    study.add_argument("name")
+    study.add_argument("--out", help="output folder (default out/study_<name>)")
     stability = sub.add_parser("stability", help="does still water stay still under a case's numerics? (one rank)")
     stability.add_argument("name")
     stability.add_argument("overrides", nargs="*")
@@ -96,6 +103,14 @@ def _plot(directory: Path) -> None:
         log.warning("no plots for %s: %s", directory, exc)
 
 
+def _compare(directory: Path, data: Path) -> None:
+    from .surface_profiles import compare_run
+    for row in compare_run(directory, data):
+        print(f"t = {row['time']:5.2f} s: RMS {row['rms_m'] * 1000:6.1f} mm, max {row['max_abs_m'] * 1000:6.1f} mm "
+              f"over {row['points']} points")
+    print(f"wrote {directory / 'surface_comparison.csv'} and {directory / 'surface_comparison.png'}")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ours, petsc_options = _split_argv(argv)
@@ -117,6 +132,22 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "plot":
             if rank == 0:
                 _plot(args.directory)
+            return 0
+        if args.command == "compare":
+            if rank == 0:
+                _compare(args.directory, args.data)
+            return 0
+        if args.command == "study":
+            from .studies import run_study
+            out = Path(args.out) if args.out else Path(f"out/study_{args.name}")
+            try:
+                written = run_study(args.name, out)
+            except SimulationError as exc:
+                if rank == 0:
+                    print(f"pisph: study {args.name} failed: {exc}", file=sys.stderr)
+                return 1
+            for path in written:
+                print(f"wrote {path}")
             return 0
         overrides = parse_overrides(args.overrides)
         if args.command in ("case", "stability"):

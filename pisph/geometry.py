@@ -76,6 +76,13 @@ def open_region(scene: Scene):
     return _Lattice(scene).open
 
 
+def still_water(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Cell centres of the water below the scene's water level (none without one)."""
+    if scene.water_level is None:
+        return np.zeros(0), np.zeros(0)
+    return _Lattice(scene).below_level()
+
+
 def _whole(value: float, dx: float, key: str, origin: float = 0.0) -> int:
     """value - origin as a whole number of dx, or a SceneError naming the key."""
     steps = (value - origin) / dx
@@ -131,11 +138,9 @@ class _Lattice:
         scene, dx, tank = self.scene, self.dx, self.scene.tank
         xs, zs = [], []
         if scene.water_level is not None:
-            i, j = np.meshgrid(np.arange(self.nx), np.arange(int(math.floor(tank.bottom / dx)), self.top_j))
-            x, z = self.x_of(i.ravel()), self.z_of(j.ravel())
-            keep = (z < scene.water_level) & self.open(x, z)
-            xs.append(x[keep])
-            zs.append(z[keep])
+            x, z = self.below_level()
+            xs.append(x)
+            zs.append(z)
         for block in scene.fluid:
             nx = max(int(round((block.x_max - block.x_min) / dx)), 1)
             nz = max(int(round((block.z_max - block.z_min) / dx)), 1)
@@ -151,6 +156,14 @@ class _Lattice:
         if fx.size == 0:
             raise SceneError("fluid: the scene's water has no particle outside the solids")
         return fx, fz
+
+    def below_level(self) -> tuple[np.ndarray, np.ndarray]:
+        """The open cells below the water level."""
+        tank, dx = self.scene.tank, self.dx
+        i, j = np.meshgrid(np.arange(self.nx), np.arange(int(math.floor(tank.bottom / dx)), self.top_j))
+        x, z = self.x_of(i.ravel()), self.z_of(j.ravel())
+        keep = (z < self.scene.water_level) & self.open(x, z)
+        return x[keep], z[keep]
 
     # -- the solid boundary ------------------------------------------------------------
     def boundary(self) -> tuple[np.ndarray, np.ndarray]:

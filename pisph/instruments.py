@@ -5,9 +5,10 @@ candidates gathered), so a gauge on a slab boundary reads what it reads on one
 rank. Elevations are above the still-water level d of the scene.
 
 Wave gauge methods:
-- "column" (the default): eta = D(x) - d with D the kernel-integrated water column
-  (`interpolation.column_depth`). It counts every fluid particle under the gauge, so it
-  does not jump when the surface flag of a particle flickers, and it is smooth over 4 dx.
+- "column" (the default): eta = D(x) - D_still(x) with D the kernel-integrated water column
+  (`interpolation.column_depth`) and D_still that of the still water (the water level's lattice; the
+  level less the floor without one). It counts every fluid particle under the gauge (in a porous
+  bed too), so it does not jump when the surface flag of a particle flickers, and it is smooth over 4 dx.
 - "nearest_surface" (the paper's): the mean height of the three surface particles
   nearest to the gauge line, plus dx/2 (a particle's centre lies half a spacing below
   the surface of its cell). It follows the particle noise of the surface, and reads NaN
@@ -16,7 +17,7 @@ Both need a single-valued surface (no overturning); a splash over the gauge coun
 
 Pressure probe: Shepard interpolation over fluid and solid particles (the solids carry
 the extrapolated wall pressure, so a probe next to a wall keeps a full support),
-p = sum V_b p_b W / sum V_b W; dynamic pressure p - rho0 g (d - z). Velocity profiles
+p = sum V_b p_b W / sum V_b W; dynamic pressure p - rho0 g (level - z). Velocity profiles
 interpolate over the fluid only. A point whose fluid weight sum_fluid V_b W is below
 WET_FRACTION of a full support reads NaN (dry, or out of the fluid's reach).
 
@@ -54,7 +55,7 @@ class InstrumentSet:
         self.scene = scene
         self.decomposition = decomposition
         self.spec = scene.instruments
-        self.depth = scene.still_water_depth
+        self.level = scene.still_level  # eta is measured from it
         self.kernel = kernel_id(scene.kernel)
         tank = scene.tank
         self.times: list[float] = []
@@ -75,6 +76,23 @@ class InstrumentSet:
             self.crest_x = self.spec.crest.x_min + scene.dx * np.arange(count)
             self.envelope = np.full(count, -np.inf)
         self._next_time = 0.0
+        column = [g.x for g in self.spec.gauges if g.method == "column"]
+        self._still_column = self._still_columns(np.array(column + list(self.crest_x)))
+
+    def _still_columns(self, xs: np.ndarray) -> np.ndarray:
+        """The still-water column the column method measures eta from, at xs: with a water level, the kernel
+        integral of the still water's own lattice (over a floor step or a porous bed it is smoothed just as
+        the moving water's is); without one, the level less the floor height."""
+        scene = self.scene
+        if scene.water_level is None or xs.size == 0:
+            return self.level - scene.tank.floor_at(xs)
+        from .geometry import still_water
+        x, _ = still_water(scene)
+        order = np.argsort(xs, kind="stable")
+        still = np.empty(xs.size)
+        still[order] = column_depth(xs[order], x, np.zeros(x.size, np.int8), x.size, scene.dx ** 2,
+                                    COLUMN_H_FACTOR * scene.dx)
+        return still
 
     @property
     def active(self) -> bool:
@@ -103,7 +121,7 @@ class InstrumentSet:
         self.times.append(time)
         column = [g for g in self.spec.gauges if g.method == "column"]
         xs = np.array([g.x for g in column] + list(self.crest_x))
-        depth = self._column(xs, p, n) - self.depth
+        depth = self._column(xs, p, n) - self._still_column
         for g, eta in zip(column, depth[:len(column)]):
             self.gauge_series[g.name].append(float(eta))
         for g in self.spec.gauges:
@@ -120,7 +138,7 @@ class InstrumentSet:
             (pressure,), _ = self._interpolate(px, pz, p, n, [p.p], over_fluid=False)
             g, rho0 = self.scene.physics.gravity, self.scene.physics.rho0
             for pr, value in zip(self.spec.probes, pressure):
-                self.probe_series[pr.name].append((float(value), float(value - rho0 * g * (self.depth - pr.z))))
+                self.probe_series[pr.name].append((float(value), float(value - rho0 * g * (self.level - pr.z))))
 
     def _sample_profile(self, pf, time: float, p: Particles, n: int) -> None:
         z = self._profile_points[pf.name]
@@ -137,7 +155,7 @@ class InstrumentSet:
         return water_depth(xs, p, n, self.scene.dx, self.decomposition)
 
     def _nearest_surface(self, x: float, p: Particles, n: int) -> float:
-        """Mean z of the NEAREST_COUNT surface particles nearest the line x (all ranks), + dx/2 - d."""
+        """Mean z of the NEAREST_COUNT surface particles nearest the line x (all ranks), + dx/2, less the still level."""
         candidates = np.flatnonzero((p.kind[:n] == FLUID) & p.free_surface[:n])
         distance = np.abs(p.x[candidates] - x)
         keep = candidates[np.lexsort((p.gid[candidates], distance))[:NEAREST_COUNT]]
@@ -149,7 +167,7 @@ class InstrumentSet:
         if z.size == 0:
             return float("nan")
         best = np.lexsort((gid, distance))[:NEAREST_COUNT]
-        return float(z[best].mean() + 0.5 * self.scene.dx - self.depth)
+        return float(z[best].mean() + 0.5 * self.scene.dx - self.level)
 
     def _interpolate(self, px, pz, p: Particles, n: int, fields, over_fluid: bool):
         """Shepard-interpolated `fields` at points (NaN where dry) and the fluid weight there."""

@@ -1,7 +1,7 @@
 """What a run writes, on rank 0 only, without halo particles:
 
 - `particles.h5`: one group per snapshot, `/frames/NNNNNN`, with attribute `time`
-  and datasets x, z, u, w, p, rho, kind, free_surface, gid (sorted by gid);
+  and datasets x, z, u, w, p, rho, kind, free_surface, gid, zone (sorted by gid);
   flushed after every snapshot so a run that fails keeps what it wrote.
 - `timeseries.csv`: one row per step (time, dt, PPE solves and their GMRES iterations
   together, energies, volume, largest speed, surge front, wall penetration).

@@ -243,3 +243,14 @@ def test_interface_band_across_a_rank_boundary(tmp_path):
     assert scale > 0.0
     assert np.abs(one["p"] - two["p"])[fluid].max() < 1e-5 * scale
     assert np.abs(one["u"] - two["u"])[fluid].max() < 1e-5 * np.abs(one["u"][fluid]).max()
+
+
+def test_packwood_peregrine_decay_matches_the_method_numbers():
+    from pisph.studies import DISTANCES, packwood_peregrine
+    # METHOD section 5 (H_i = 0.11 m, h0 = h_p = 0.4 m, K_p = 1.025e-8 m^2) gives the ratios to 4 figures,
+    # computed from a C_s rounded down (0.01784; its own K_h and C0 give 0.017850): that moves the ratios
+    # by up to 1.0e-4 (at 24-28 m), the ratios' rounding adds 5e-5
+    expected = [0.9532, 0.9106, 0.8717, 0.8359, 0.8030, 0.7726, 0.7443]
+    ratio = packwood_peregrine(DISTANCES, 0.11, 0.4, 0.4, 1.025e-8, 1.0e-6, 9.81)
+    assert ratio == pytest.approx(expected, abs=1.5e-4)
+

@@ -1,4 +1,5 @@
 """A scene is validated once, at construction, with one-line errors that name the key."""
+import numpy as np
 import pytest
 
 import pisph
@@ -74,3 +75,17 @@ def test_registered_cases_load():
         assert pisph.load_case(name).name == name
     with pytest.raises(SceneError, match="unknown case"):
         pisph.load_case("no_such_case")
+
+
+@pytest.mark.parametrize("name", pisph.list_cases())
+def test_every_registered_case_runs_a_few_steps(name):
+    sim = pisph.Simulation(pisph.load_case(name))
+    for _ in range(3):
+        sim.step(sim.scene.t_end)
+    d = sim.diagnostics()
+    # three steps from the initial state: nothing moves faster than free fall from the tank's top could
+    # make it, no particle is lost, none is past a wall line
+    assert np.isfinite(d["max_speed"]) and d["max_speed"] < (2.0 * 9.81 * sim.scene.tank.height) ** 0.5
+    assert d["n_fluid"] == sim.initial_diagnostics["n_fluid"]
+    assert d["wall_penetration"] < 0.5 * sim.scene.dx
+    sim.close()

@@ -1,0 +1,196 @@
+"""Studies: named sets of runs with their plots and tables, in one command.
+
+    python -m pisph study NAME [--out DIR]          (default out/study_NAME; any number of ranks)
+
+Each run goes to DIR/<label>; a run whose summary.json says it reached its t_end without a failure is
+not run again, so a study that was stopped resumes. Rank 0 then writes the study's tables (Markdown
+and JSON) and plots in DIR.
+
+- `porous_bed`: Case I (METHOD section 5) with the interface treatment and without, and over an
+  impermeable floor (the numerics' own decay); the crest height H/H_i along the bed against Packwood &
+  Peregrine (1980), the pressure pairs P1-P6.
+- `porous_dam_breaks`: the two laboratory dam breaks through a rock dam, their free surface against
+  the measured profiles (`surface_profiles.py`).
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .cases import load_case
+from .errors import SceneError
+
+log = logging.getLogger(__name__)
+
+
+def validation_dir() -> Path:
+    """The measured laboratory data (../shared/validation beside the repository, or PISPH_VALIDATION)."""
+    return Path(os.environ.get("PISPH_VALIDATION", Path(__file__).resolve().parents[2] / "shared" / "validation"))
+
+
+@dataclass(frozen=True)
+class Run:
+    label: str
+    case: str
+    overrides: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Study:
+    runs: tuple[Run, ...]
+    report: Callable[[Path, tuple[Run, ...]], list[Path]]
+
+
+def _finished(directory: Path) -> bool:
+    path = directory / "summary.json"
+    if not path.is_file():
+        return False
+    summary = json.loads(path.read_text())
+    info = json.loads((directory / "run_info.json").read_text())
+    return summary.get("failure") is None and summary["time"] >= info["scene"]["t_end"] - 1e-9
+
+
+def run_study(name: str, out: Path, comm=None) -> list[Path]:
+    """Run the study's runs that are not done yet, then (rank 0) write its report; the files written."""
+    from mpi4py import MPI
+
+    from .simulation import Simulation
+    comm = comm or MPI.COMM_WORLD
+    if name not in STUDIES:
+        raise SceneError(f"unknown study {name!r}; known studies: {', '.join(sorted(STUDIES))}")
+    study = STUDIES[name]
+    for run in study.runs:
+        directory = out / run.label
+        if comm.bcast(_finished(directory) if comm.rank == 0 else None, root=0):
+            log.info("%s: %s is done, not run again", name, directory)
+            continue
+        sim = Simulation(load_case(run.case, **run.overrides), output_dir=directory, comm=comm)
+        log.info("%s: running %s into %s", name, run.label, directory)
+        summary = sim.run()
+        sim.close()
+        if summary["failure"]:
+            raise SceneError(f"study {name}: run {run.label} failed: {summary['failure']}")
+    return study.report(out, study.runs) if comm.rank == 0 else []
+
+
+# -- porous_bed ---------------------------------------------------------------------------------------
+DISTANCES = np.arange(4.0, 28.1, 4.0)  # m over the bed, METHOD section 5
+
+
+def packwood_peregrine(distance: np.ndarray, H_i: float, h0: float, h_p: float, K_p: float, nu: float,
+                       g: float) -> np.ndarray:
+    """H/H_i = 1 / (1 + C_s (H_i/h0)(x/h0)), C_s = 0.4 (K_h/C0)(h_p/h0), K_h = K_p g/nu,
+    C0 = sqrt(g h0)(1 + H_i/(2 h0)) (Packwood & Peregrine 1980; METHOD section 5)."""
+    K_h = K_p * g / nu
+    C0 = math.sqrt(g * h0) * (1.0 + H_i / (2.0 * h0))
+    C_s = 0.4 * (K_h / C0) * (h_p / h0)
+    return 1.0 / (1.0 + C_s * (H_i / h0) * (distance / h0))
+
+
+def _csv(path: Path) -> dict[str, np.ndarray]:
+    header = path.read_text().splitlines()[0].split(",")
+    body = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: body[:, k] for k, name in enumerate(header)}
+
+
+def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scene = load_case(runs[0].case, **runs[0].overrides)
+    zone = scene.porous.zones[0]
+    start = zone.bounds()[0]
+    h0 = scene.water_level - zone.bounds()[3]
+    h_p = zone.bounds()[3] - zone.bounds()[2]
+    result = {"distance_m": DISTANCES.tolist(), "runs": {}}
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4))
+    for run in runs:
+        envelope = _csv(out / run.label / "crest_envelope.csv")
+        H_i = float(np.interp(start, envelope["x"], envelope["eta_max"]))
+        ratio = np.interp(start + DISTANCES, envelope["x"], envelope["eta_max"]) / H_i
+        theory = packwood_peregrine(DISTANCES, H_i, h0, h_p, zone.K_p, scene.physics.nu, scene.physics.gravity)
+        result["runs"][run.label] = {"H_i_m": H_i, "H_over_H_i": ratio.tolist(), "theory": theory.tolist(),
+                                     "rms_difference": float(np.sqrt(np.mean((ratio - theory) ** 2)))}
+        along = (envelope["x"] >= start) & (envelope["x"] <= start + DISTANCES[-1])
+        ax.plot(envelope["x"][along] - start, envelope["eta_max"][along] / H_i, label=f"pisph, {run.label}")
+        pairs = result["runs"][run.label]["pressure_pairs"] = {}
+        if not (out / run.label / "probes.csv").is_file():
+            continue
+        probes = _csv(out / run.label / "probes.csv")
+        for above, below in (("P1", "P2"), ("P3", "P4"), ("P5", "P6")):
+            a, b = probes[f"{above}_p_dynamic"][1:], probes[f"{below}_p_dynamic"][1:]  # t = 0 has no pressure yet
+            pairs[f"{above}/{below}"] = {"max_dynamic_Pa": float(np.nanmax(np.abs(a))),
+                                         "max_difference_Pa": float(np.nanmax(np.abs(a - b)))}
+            style = "-" if run is runs[0] else ":"
+            bx.plot(probes["time"][1:], a, style, lw=1, label=f"{above} ({run.label})")
+            bx.plot(probes["time"][1:], b, style, lw=1, label=f"{below} ({run.label})")
+    theory_dense = packwood_peregrine(np.linspace(0, DISTANCES[-1], 100), result["runs"][runs[0].label]["H_i_m"],
+                                      h0, h_p, zone.K_p, scene.physics.nu, scene.physics.gravity)
+    ax.plot(np.linspace(0, DISTANCES[-1], 100), theory_dense, "k--", label="Packwood & Peregrine (1980)")
+    ax.set_xlabel("distance over the bed [m]")
+    ax.set_ylabel("H / H_i")
+    ax.legend(fontsize=8)
+    bx.set_xlabel("t [s]")
+    bx.set_ylabel("dynamic pressure [Pa]")
+    bx.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    figure = out / "porous_bed.png"
+    fig.savefig(figure, dpi=110)
+    plt.close(fig)
+    (out / "porous_bed.json").write_text(json.dumps(result, indent=1))
+    lines = [f"# porous_bed: crest decay over the bed (dx = {scene.dx} m)", "",
+             "| distance [m] | Packwood & Peregrine | " + " | ".join(r.label for r in runs) + " |",
+             "|---|---|" + "---|" * len(runs)]
+    first = result["runs"][runs[0].label]
+    for k, d in enumerate(DISTANCES):
+        lines.append(f"| {d:g} | {first['theory'][k]:.4f} | "
+                     + " | ".join(f"{result['runs'][r.label]['H_over_H_i'][k]:.4f}" for r in runs) + " |")
+    lines += ["", "(`impermeable`: the same wave over a solid floor at the bed's top, the decay of the numerics alone; "
+              "its column is not a theory comparison)", "",
+              "| run | H_i [m] | RMS of H/H_i - theory | P1/P2, P3/P4, P5/P6: max difference / max dynamic "
+              "pressure [Pa] |", "|---|---|---|---|"]
+    for r in runs:
+        rr = result["runs"][r.label]
+        pairs = ", ".join(f"{v['max_difference_Pa']:.1f}/{v['max_dynamic_Pa']:.0f}"
+                          for v in rr["pressure_pairs"].values()) or "-"
+        lines.append(f"| {r.label} | {rr['H_i_m']:.4f} | {rr['rms_difference']:.4f} | {pairs} |")
+    table = out / "porous_bed.md"
+    table.write_text("\n".join(lines) + "\n")
+    return [figure, table, out / "porous_bed.json"]
+
+
+# -- porous_dam_breaks --------------------------------------------------------------------------------
+def _dam_break_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
+    from .surface_profiles import compare_run
+    lines = ["# Porous dam breaks: free surface against the measured profiles", "",
+             "| case | t [s] | RMS [mm] | max [mm] |", "|---|---|---|---|"]
+    written = []
+    for run in runs:
+        rows = compare_run(out / run.label, validation_dir() / run.case)
+        written.append(out / run.label / "surface_comparison.png")
+        for row in rows:
+            lines.append(f"| {run.case} | {row['time']:g} | {row['rms_m'] * 1000:.1f} | {row['max_abs_m'] * 1000:.1f} |")
+    table = out / "porous_dam_breaks.md"
+    table.write_text("\n".join(lines) + "\n")
+    return written + [table]
+
+
+STUDIES: dict[str, Study] = {
+    "porous_bed": Study((Run("interface_on", "porous_bed"),
+                         Run("interface_off", "porous_bed", {"porous.interface_treatment": False}),
+                         # the control: the same wave over an impermeable floor at the bed's top, the decay the
+                         # numerics alone make at this dx
+                         Run("impermeable", "porous_bed", {"porous.zones": [], "tank.floor": [{"x_max": 46.0, "z": 0.0}],
+                                                           "instruments.probes": []})),
+                        _porous_bed_report),
+    "porous_dam_breaks": Study((Run("liu1999", "porous_dam_break_liu1999"),
+                                Run("lin1998", "porous_dam_break_lin1998")), _dam_break_report),
+}
