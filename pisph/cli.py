@@ -66,10 +66,14 @@ def _parser() -> argparse.ArgumentParser:
     case.add_argument("name")
     case.add_argument("overrides", nargs="*", help="key=value scene overrides, e.g. t_end=0.5 dx=0.01")
     case.add_argument("--out", help="output folder (default out/<name>)")
+    case.add_argument("--overwrite", action="store_true", help="replace an earlier run in the output folder")
+    case.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
     run = sub.add_parser("run", help="run a scene file")
     run.add_argument("scene", type=Path)
     run.add_argument("overrides", nargs="*")
     run.add_argument("--out")
+    run.add_argument("--overwrite", action="store_true", help="replace an earlier run in the output folder")
+    run.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
     plot = sub.add_parser("plot", help="plot the instruments of a finished run")
     plot.add_argument("directory", type=Path)
     compare = sub.add_parser("compare", help="a finished run's free surface against measured profiles")
@@ -162,13 +166,23 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.command == "stability":
         return _stability(scene, rank, size)
+    from .progress import Progress
     from .simulation import Simulation
     out = Path(args.out) if args.out else Path(scene.output.directory or f"out/{scene.name}")
     try:
-        sim = Simulation(scene, output_dir=out)
+        sim = Simulation(scene, output_dir=out, overwrite=args.overwrite)
+    except (SceneError, SimulationError) as exc:  # before anything ran: nothing to plot
+        if rank == 0:
+            print(f"pisph: {scene.name}: {exc}", file=sys.stderr)
+        return 2
+    try:
         total = sim.decomposition.sum(sim.n_owned)  # collective: every rank calls it
         log.info("%s: %d particles on %d ranks, t_end %g s, output in %s", scene.name, total, size, scene.t_end, out)
-        summary = sim.run()
+        progress = Progress(scene.t_end, rank, quiet=args.quiet)
+        try:
+            summary = sim.run(progress=progress)
+        finally:
+            progress.close()
     except (SceneError, SimulationError) as exc:
         if rank == 0:
             print(f"pisph: {scene.name} failed: {exc}", file=sys.stderr)

@@ -2,7 +2,10 @@
 
 - `particles.h5`: one group per snapshot, `/frames/NNNNNN`, with attribute `time`
   and datasets x, z, u, w, p, rho, kind, free_surface, gid, zone (sorted by gid);
-  flushed after every snapshot so a run that fails keeps what it wrote.
+  flushed after every snapshot so a run that fails keeps what it wrote; free_surface as 0/1 bytes;
+  `/zeros` (the third coordinate ParaView wants).
+- `particles.xmf`: the XDMF index of those frames (ParaView: File > Open, Xdmf Reader), rewritten
+  through a temporary file at every snapshot, so it is valid after a kill.
 - `timeseries.csv`: one row per step (time, dt, PPE solves and their GMRES iterations
   together, energies, volume, largest speed, surge front, wall penetration).
 - instruments (when the scene has any), rewritten at every snapshot and at the end:
@@ -17,19 +20,49 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .errors import SceneError
+from .particles import FIELDS
+
+FIELD_TYPES = {name: dtype for name, (dtype, _) in FIELDS.items()}
 SNAPSHOT_FIELDS = ("x", "z", "u", "w", "p", "rho", "kind", "free_surface", "gid", "zone")
 SERIES_COLUMNS = ("step", "time", "dt", "ppe_solves", "ppe_iterations", "kinetic_energy", "potential_energy",
                   "volume", "max_speed", "front_x", "wall_penetration")
 
 
+EARLIER_RUN = ("summary.json", "particles.h5", "run_info.json")  # a folder holding any of these holds a run
+
+
+def directory_problem(directory: Path, overwrite: bool) -> str | None:
+    """Why `directory` cannot take a run's output (one line), or None: it is (or is under) a file, cannot
+    be made or written, or holds an earlier run and `overwrite` is not set."""
+    if directory.exists() and not directory.is_dir():
+        return f"output folder {directory}: a file of that name is in the way"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"output folder {directory} cannot be made: {exc.strerror or exc}"
+    earlier = [name for name in EARLIER_RUN if (directory / name).exists()]
+    if earlier and not overwrite:
+        return (f"output folder {directory} holds an earlier run ({', '.join(earlier)}); pass --overwrite to "
+                f"replace it, or another --out")
+    probe = directory / ".pisph-write-test"
+    try:
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        return f"output folder {directory} cannot be written: {exc.strerror or exc}"
+    return None
+
+
 class OutputWriter:
-    def __init__(self, directory: str | Path, decomposition) -> None:
+    def __init__(self, directory: str | Path, decomposition, overwrite: bool = False) -> None:
         self.directory = Path(directory)
         self.decomposition = decomposition
         self.root = decomposition.rank == 0
@@ -37,8 +70,12 @@ class OutputWriter:
         self._series = None
         self._writer = None
         self.frames = 0
+        self._xdmf_frames: list[tuple[int, float, int]] = []  # (frame, time, particles) for particles.xmf
+        problem = directory_problem(self.directory, overwrite) if self.root else None
+        problem = decomposition.agree_on_failure(problem)  # every rank refuses, none hangs
+        if problem:
+            raise SceneError(problem)
         if self.root:
-            self.directory.mkdir(parents=True, exist_ok=True)
             import h5py
             self._h5 = h5py.File(self.directory / "particles.h5", "w")
             self._series = open(self.directory / "timeseries.csv", "w", newline="")
@@ -73,10 +110,47 @@ class OutputWriter:
         group.attrs["time"] = time
         group.attrs["step"] = step
         for name in SNAPSHOT_FIELDS:
-            group.create_dataset(name, data=data[name][order], compression="gzip", compression_opts=1)
+            values = data[name][order]
+            group.create_dataset(name, data=values.astype(np.uint8) if values.dtype == np.bool_ else values,
+                                 compression="gzip", compression_opts=1)
+        count = int(order.size)
+        if "zeros" not in self._h5 or self._h5["zeros"].shape[0] != count:
+            if "zeros" in self._h5:
+                del self._h5["zeros"]
+            self._h5.create_dataset("zeros", data=np.zeros(count), compression="gzip", compression_opts=1)
         self._h5.flush()
         self._series.flush()
+        self._xdmf_frames.append((self.frames, float(time), count))
+        self._write_xdmf()
         self.frames += 1
+
+    def _write_xdmf(self) -> None:
+        """`particles.xmf`: the frames as a temporal collection of point sets (ParaView's Xdmf reader); x
+        as X, z as Y, so the 2-D flume lies in ParaView's x-y plane. Written whole to a temporary name and
+        renamed, so a killed run leaves a valid index of the frames it wrote."""
+        grids = []
+        for frame, time, count in self._xdmf_frames:
+            path = f"particles.h5:/frames/{frame:06d}"
+
+            def item(name: str, h5_name: str | None = None, where: str = path) -> str:
+                dtype = np.dtype(FIELD_TYPES[name])
+                kind = "Float" if dtype.kind == "f" else ("UChar" if dtype == np.bool_ else "Int")
+                size = 1 if dtype == np.bool_ else dtype.itemsize
+                return (f'<DataItem Dimensions="{count}" NumberType="{kind}" Precision="{size}" Format="HDF">'
+                        f'{where}/{h5_name or name}</DataItem>')
+            attributes = "".join(f'<Attribute Name="{name}" AttributeType="Scalar" Center="Node">{item(name)}'
+                                 f'</Attribute>' for name in SNAPSHOT_FIELDS if name not in ("x", "z"))
+            grids.append(f'<Grid Name="frame{frame:06d}" GridType="Uniform"><Time Value="{time!r}"/>'
+                         f'<Topology TopologyType="Polyvertex" NumberOfElements="{count}"/>'
+                         f'<Geometry GeometryType="X_Y_Z">{item("x")}{item("z")}'
+                         f'<DataItem Dimensions="{count}" NumberType="Float" Precision="8" Format="HDF">'
+                         f'particles.h5:/zeros</DataItem></Geometry>{attributes}</Grid>')
+        text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain>'
+                '<Grid Name="particles" GridType="Collection" CollectionType="Temporal">'
+                + "\n".join(grids) + "</Grid></Domain></Xdmf>\n")
+        temporary = self.directory / "particles.xmf.tmp"
+        temporary.write_text(text)
+        os.replace(temporary, self.directory / "particles.xmf")
 
     def instruments(self, records: dict) -> None:
         """Write what the instruments read so far (rank 0; `records` from `InstrumentSet.records`)."""

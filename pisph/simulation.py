@@ -42,9 +42,10 @@ class Simulation:
 
     `comm` (an mpi4py communicator, MPI.COMM_WORLD by default) holds the ranks that share this
     scene; `MPI.COMM_SELF` makes every rank run a scene of its own (each is then rank 0 of its
-    communicator and writes output: give each its own `output_dir`)."""
+    communicator and writes output: give each its own `output_dir`). An `output_dir` that holds an earlier
+    run is refused unless `overwrite`."""
 
-    def __init__(self, scene: Scene, output_dir: str | Path | None = None, comm=None) -> None:
+    def __init__(self, scene: Scene, output_dir: str | Path | None = None, comm=None, overwrite: bool = False) -> None:
         self.scene = scene
         self.scheme = scene.numerics  # the scheme with the scene's tuning values
         self.decomposition = Decomposition(comm, period=scene.tank.length if scene.tank.periodic else None)
@@ -77,7 +78,7 @@ class Simulation:
             self._post_stages.append(self._damp)
         self.instruments = InstrumentSet(scene, self.decomposition)
         self.instruments.sample(0.0, self.particles, self.n_owned, force=True)
-        self.output = OutputWriter(output_dir, self.decomposition) if output_dir is not None else None
+        self.output = OutputWriter(output_dir, self.decomposition, overwrite) if output_dir is not None else None
         self._next_output = 0.0
         self._last_snapshot = -math.inf
         self._failure: str | None = None
@@ -103,8 +104,9 @@ class Simulation:
         divergence-free schemes, one in the others)."""
         return self.history[-1]["ppe_iterations"] if self.history else 0
 
-    def run(self, t_end: float | None = None) -> dict[str, Any]:
-        """Advance to `t_end` (the scene's by default), writing output; returns the summary."""
+    def run(self, t_end: float | None = None, progress=None) -> dict[str, Any]:
+        """Advance to `t_end` (the scene's by default), writing output; returns the summary. `progress`: a
+        `progress.Progress` told of every step (the command line's)."""
         t_end = self.scene.t_end if t_end is None else t_end
         wall0 = perf_counter()
         if self.output is not None and self.step_count == 0:
@@ -118,6 +120,8 @@ class Simulation:
         try:
             while self.time < t_end * (1 - 1e-12):
                 self.step(t_end - self.time)
+                if progress is not None:
+                    progress.update(self.time, self.step_count, self.dt, self.ppe_iterations)
                 if self.output is not None:
                     self.output.series_row(self.history[-1])
                     if self.time >= self._next_output - 1e-12:

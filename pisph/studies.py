@@ -61,6 +61,7 @@ def run_study(name: str, out: Path, comm=None) -> list[Path]:
     """Run the study's runs that are not done yet, then (rank 0) write its report; the files written."""
     from mpi4py import MPI
 
+    from .progress import Progress
     from .simulation import Simulation
     comm = comm or MPI.COMM_WORLD
     if name not in STUDIES:
@@ -71,9 +72,15 @@ def run_study(name: str, out: Path, comm=None) -> list[Path]:
         if comm.bcast(_finished(directory) if comm.rank == 0 else None, root=0):
             log.info("%s: %s is done, not run again", name, directory)
             continue
-        sim = Simulation(load_case(run.case, **run.overrides), output_dir=directory, comm=comm)
+        # a folder that holds a run that did not finish is run again from the start
+        scene = load_case(run.case, **run.overrides)
+        sim = Simulation(scene, output_dir=directory, comm=comm, overwrite=True)
         log.info("%s: running %s into %s", name, run.label, directory)
-        summary = sim.run()
+        progress = Progress(scene.t_end, comm.rank)
+        try:
+            summary = sim.run(progress=progress)
+        finally:
+            progress.close()
         sim.close()
         if summary["failure"]:
             raise SceneError(f"study {name}: run {run.label} failed: {summary['failure']}")

@@ -89,3 +89,53 @@ def test_python_api_in_plain_python(tmp_path):
     time, count = result.stdout.split()
     assert float(time) == 0.05 and int(count) > 1000
     assert not any(tmp_path.iterdir())  # the API without output_dir writes nothing
+
+
+def test_an_output_folder_holding_a_run_is_refused_unless_overwrite(tmp_path):
+    first = _pisph("case", "dam_break", "t_end=0.01", "dx=0.0146", "--out", str(tmp_path))
+    assert first.returncode == 0, first.stderr
+    again = _pisph("case", "dam_break", "t_end=0.01", "dx=0.0146", "--out", str(tmp_path))
+    assert again.returncode == 2
+    assert again.stderr.strip().endswith("pass --overwrite to replace it, or another --out")
+    assert "holds an earlier run" in again.stderr and "Traceback" not in again.stderr
+    replaced = _pisph("case", "dam_break", "t_end=0.01", "dx=0.0146", "--out", str(tmp_path), "--overwrite")
+    assert replaced.returncode == 0, replaced.stderr
+
+
+def test_an_output_folder_under_a_file_is_a_clean_error(tmp_path):
+    (tmp_path / "file").write_text("not a folder")
+    result = _pisph("case", "dam_break", "t_end=0.01", "dx=0.0146", "--out", str(tmp_path / "file" / "out"))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert f"output folder {tmp_path / 'file' / 'out'} cannot be made" in result.stderr
+
+
+def test_xdmf_index_names_datasets_that_exist(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    import h5py
+    result = _pisph("case", "dam_break", "t_end=0.02", "dx=0.0146", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    root = ET.parse(tmp_path / "particles.xmf").getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    with h5py.File(tmp_path / "particles.h5", "r") as h5:
+        assert len(grids) == len(h5["frames"]) >= 2
+        for grid in grids:
+            count = int(grid.find("Topology").get("NumberOfElements"))
+            items = grid.findall(".//DataItem")
+            assert len(items) == 3 + 8  # x, z, zeros; u w p rho kind free_surface gid zone
+            for item in items:
+                filename, dataset = item.text.split(":")
+                assert filename == "particles.h5"
+                assert h5[dataset].shape == (int(item.get("Dimensions")),) == (count,)
+            frame = h5[grid.find("Geometry/DataItem").text.split(":")[1].rsplit("/", 1)[0]]
+            assert float(grid.find("Time").get("Value")) == frame.attrs["time"]
+
+
+def test_progress_lines_in_a_log_and_none_with_quiet(tmp_path):
+    # stderr is a pipe here, so progress comes as log lines (every 10 s, and at the end), tagged with the rank
+    result = _pisph("case", "dam_break", "t_end=0.02", "dx=0.0146", "--out", str(tmp_path / "a"))
+    assert result.returncode == 0, result.stderr
+    lines = [line for line in result.stderr.splitlines() if "t = 0.02 / 0.02 s (100 %)" in line]
+    assert len(lines) == 1 and "[rank 0/1]" in lines[0] and "PPE" in lines[0] and "left" in lines[0]
+    quiet = _pisph("case", "dam_break", "t_end=0.02", "dx=0.0146", "--out", str(tmp_path / "b"), "--quiet")
+    assert quiet.returncode == 0 and "(100 %)" not in quiet.stderr
