@@ -45,6 +45,13 @@ class Piston:
         p.x[:n][p.body[:n] == PADDLE] += position - self.x
         self.x = position
 
+    def state(self) -> dict:
+        """What a checkpoint keeps (`checkpoint.py`)."""
+        return {"x": self.x}
+
+    def restore(self, state: dict) -> None:
+        self.x = state["x"]
+
     def bounds(self) -> tuple[float, float]:
         """Fluid must stay in front of the face (x0) at its displacement from the rest position."""
         return self.face + self.x - self.start - 0.5 * self.dx, math.inf
@@ -116,6 +123,13 @@ class AbsorbingWall:
                                   f"(eta in front of it {self.elevation:.3g} m); give it more absorber.room")
         p.x[:n][p.body[:n] == ABSORBER] += step
         self.position += step
+
+    def state(self) -> dict:
+        """What a checkpoint keeps (`checkpoint.py`)."""
+        return {"position": self.position, "velocity": self.velocity, "elevation": self.elevation}
+
+    def restore(self, state: dict) -> None:
+        self.position, self.velocity, self.elevation = state["position"], state["velocity"], state["elevation"]
 
     def bounds(self) -> tuple[float, float]:
         return -math.inf, self.start + self.position + 0.5 * self.scene.dx

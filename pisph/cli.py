@@ -68,12 +68,14 @@ def _parser() -> argparse.ArgumentParser:
     case.add_argument("--out", help="output folder (default out/<name>)")
     case.add_argument("--overwrite", action="store_true", help="replace an earlier run in the output folder")
     case.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
+    case.add_argument("--restart", type=Path, metavar="DIR", help="continue the run in DIR from its checkpoint")
     run = sub.add_parser("run", help="run a scene file")
     run.add_argument("scene", type=Path)
     run.add_argument("overrides", nargs="*")
     run.add_argument("--out")
     run.add_argument("--overwrite", action="store_true", help="replace an earlier run in the output folder")
     run.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
+    run.add_argument("--restart", type=Path, metavar="DIR", help="continue the run in DIR from its checkpoint")
     plot = sub.add_parser("plot", help="plot the instruments of a finished run")
     plot.add_argument("directory", type=Path)
     compare = sub.add_parser("compare", help="a finished run's free surface against measured profiles")
@@ -169,8 +171,14 @@ def main(argv: list[str] | None = None) -> int:
     from .progress import Progress
     from .simulation import Simulation
     out = Path(args.out) if args.out else Path(scene.output.directory or f"out/{scene.name}")
+    if args.restart is not None:
+        out = args.restart
     try:
-        sim = Simulation(scene, output_dir=out, overwrite=args.overwrite)
+        if args.restart is not None:
+            sim = Simulation.restart(scene, args.restart)
+            log.info("%s: restarted from %s at t = %.6g s, step %d", scene.name, out, sim.time, sim.step_count)
+        else:
+            sim = Simulation(scene, output_dir=out, overwrite=args.overwrite)
     except (SceneError, SimulationError) as exc:  # before anything ran: nothing to plot
         if rank == 0:
             print(f"pisph: {scene.name}: {exc}", file=sys.stderr)

@@ -94,6 +94,17 @@ class InstrumentSet:
                                     COLUMN_H_FACTOR * scene.dx)
         return still
 
+    STATE = ("times", "gauge_series", "probe_series", "profile_records", "_next_profile", "crest_series", "envelope",
+             "_next_time")
+
+    def state(self) -> dict:
+        """The readings so far and what is due next (`checkpoint.py`)."""
+        return {key: getattr(self, key) for key in self.STATE}
+
+    def restore(self, state: dict) -> None:
+        for key in self.STATE:
+            setattr(self, key, state[key])
+
     @property
     def active(self) -> bool:
         return not self.spec.empty

@@ -62,7 +62,7 @@ def directory_problem(directory: Path, overwrite: bool) -> str | None:
 
 
 class OutputWriter:
-    def __init__(self, directory: str | Path, decomposition, overwrite: bool = False) -> None:
+    def __init__(self, directory: str | Path, decomposition, overwrite: bool = False, resume: dict | None = None) -> None:
         self.directory = Path(directory)
         self.decomposition = decomposition
         self.root = decomposition.rank == 0
@@ -75,12 +75,29 @@ class OutputWriter:
         problem = decomposition.agree_on_failure(problem)  # every rank refuses, none hangs
         if problem:
             raise SceneError(problem)
+        if resume is not None:  # a restart: the frames after the checkpoint go, the rest stays
+            self.frames, self._xdmf_frames = resume["frames"], list(resume["xdmf_frames"])
         if self.root:
             import h5py
-            self._h5 = h5py.File(self.directory / "particles.h5", "w")
+            self._h5 = h5py.File(self.directory / "particles.h5", "a" if resume is not None else "w")
+            if resume is not None:
+                for name in [name for name in self._h5.get("frames", {}) if int(name) >= self.frames]:
+                    del self._h5[f"frames/{name}"]
+                self._write_xdmf()
             self._series = open(self.directory / "timeseries.csv", "w", newline="")
             self._writer = csv.writer(self._series)
             self._writer.writerow(SERIES_COLUMNS)
+
+    def state(self) -> dict:
+        """The frames written so far (`checkpoint.py`)."""
+        return {"frames": self.frames, "xdmf_frames": list(self._xdmf_frames)}
+
+    def rewrite_series(self, history: list[dict[str, float]]) -> None:
+        """timeseries.csv from a restart's history (the rows of the killed run past its checkpoint go)."""
+        for row in history:
+            self.series_row(row)
+        if self.root:
+            self._series.flush()
 
     def write_run_info(self, scene_dict: dict[str, Any], extra: dict[str, Any]) -> None:
         if not self.root:

@@ -176,6 +176,13 @@ class PressureSolver:
         ksp.setErrorIfNotConverged(True)
         return ksp
 
+    def reset(self) -> None:
+        """A fresh KSP, and a new preconditioner at the next solve: what a restarted run starts with."""
+        self.ksp.destroy()
+        self.ksp = self._make_ksp()
+        self._setup_fixed = None
+        self.invalidate()
+
     def invalidate(self) -> None:
         """The unknowns were renumbered: the next solve builds a new preconditioner."""
         self._since_setup = self.reuse_setup

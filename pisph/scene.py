@@ -177,10 +177,14 @@ class Solver:
 class Output:
     interval: float = 0.05  # simulated seconds between particle snapshots; 0 = start and end only
     directory: str = ""  # empty: out/<scene name>
+    checkpoint_interval: float = 0.0  # simulated seconds between checkpoints (`checkpoint.py`); 0 = none
+    checkpoint_wall: float = 0.0  # wall-clock seconds between checkpoints; 0 = none
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.interval) and self.interval >= 0):
-            raise SceneError(f"output.interval: must be >= 0, got {self.interval!r}")
+        for key in ("interval", "checkpoint_interval", "checkpoint_wall"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value >= 0):
+                raise SceneError(f"output.{key}: must be >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -83,6 +83,49 @@ class Simulation:
         self._last_snapshot = -math.inf
         self._failure: str | None = None
         self._initial = self.diagnostics()
+        self._next_checkpoint = scene.output.checkpoint_interval or math.inf  # simulated time
+        self._last_checkpoint_wall = perf_counter()
+
+    @classmethod
+    def restart(cls, scene: Scene, directory: str | Path, comm=None) -> "Simulation":
+        """The run in `directory` continued from its checkpoint (`checkpoint.py`), writing on into it."""
+        from . import checkpoint
+        sim = cls(scene, output_dir=None, comm=comm)
+        particles, cuts, state = checkpoint.read(Path(directory), scene, sim.decomposition)
+        sim.restore(particles, cuts, state)
+        sim.output = OutputWriter(directory, sim.decomposition, overwrite=True, resume=state["output"])
+        sim.output.rewrite_series(sim.history)
+        return sim
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        """Everything but the particles that the next step reads or the run reports (`checkpoint.py`)."""
+        return {"time": self.time, "step_count": self.step_count, "dt": self.dt, "history": self.history,
+                "solves_before": self._solves_before, "initial": self._initial,
+                "projection": (self.projection.solves, self.projection.solve_iterations),
+                "next_output": self._next_output, "last_snapshot": self._last_snapshot,
+                "next_checkpoint": self._next_checkpoint,
+                "decomposition": {"moved": self.decomposition.moved, "rebalances": self.decomposition.rebalances},
+                "bodies": [body.state() for body in self.bodies], "instruments": self.instruments.state(),
+                "output": self.output.state() if self.output is not None else None}
+
+    def restore(self, particles: Particles, cuts, state: dict[str, Any]) -> None:
+        self.particles = particles
+        self.n_owned = self.decomposition.n_owned = len(particles)
+        if cuts is not None:
+            self.decomposition.cuts = cuts
+            self.decomposition.moved = state["decomposition"]["moved"]
+        else:
+            self.decomposition.moved = True  # new slabs: the particles are put in cell order at the next step
+        self.decomposition.rebalances = state["decomposition"]["rebalances"]
+        self.time, self.step_count, self.dt = state["time"], state["step_count"], state["dt"]
+        self.history = state["history"]
+        self._solves_before, self._initial = state["solves_before"], state["initial"]
+        self.projection.solves, self.projection.solve_iterations = state["projection"]
+        self._next_output, self._last_snapshot = state["next_output"], state["last_snapshot"]
+        self._next_checkpoint = state["next_checkpoint"]
+        for body, saved in zip(self.bodies, state["bodies"]):
+            body.restore(saved)
+        self.instruments.restore(state["instruments"])
 
     # -- public API ---------------------------------------------------------------
     def fields(self) -> dict[str, np.ndarray]:
@@ -126,6 +169,8 @@ class Simulation:
                     self.output.series_row(self.history[-1])
                     if self.time >= self._next_output - 1e-12:
                         self._write_snapshot()
+                    if self._checkpoint_due():
+                        self._write_checkpoint()
         except SimulationError as exc:
             self._failure = str(exc)
             raise
@@ -283,6 +328,23 @@ class Simulation:
         message = self.decomposition.agree_on_failure(message)
         if message is not None:
             raise SimulationError(message)
+
+    def _checkpoint_due(self) -> bool:
+        """At the simulated-time interval, or when the wall-clock interval has passed on rank 0 (collective)."""
+        due = self.time >= self._next_checkpoint - 1e-12
+        wall = self.scene.output.checkpoint_wall
+        if wall > 0:
+            late = perf_counter() - self._last_checkpoint_wall >= wall
+            due = due or bool(self.decomposition.comm.bcast(late, root=0) if not self.decomposition.serial else late)
+        return due
+
+    def _write_checkpoint(self) -> None:
+        from . import checkpoint
+        interval = self.scene.output.checkpoint_interval
+        if interval > 0:
+            self._next_checkpoint = (math.floor(self.time / interval + 1e-9) + 1) * interval
+        self._last_checkpoint_wall = perf_counter()
+        checkpoint.write(self, self.output.directory)
 
     def _write_snapshot(self) -> None:
         self.output.snapshot(self.time, self.step_count, self.fields())

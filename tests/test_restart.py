@@ -1,0 +1,74 @@
+"""Checkpoints and restarts (`pisph/checkpoint.py`): a run killed after a checkpoint and restarted repeats
+the uninterrupted run bit for bit on the same ranks, and to the PPE tolerance on others."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from test_parallel import ENV, ROOT, _mpirun
+
+CASE = ("solitary_flat", "t_end=0.5", "dx=0.01", "output.checkpoint_interval=0.2", "output.interval=0.1")
+
+
+def _gauges(directory):
+    return np.loadtxt(directory / "gauges.csv", delimiter=",", skiprows=1)
+
+
+def _killed_after_checkpoint(directory):
+    """A 2-rank run of CASE killed with SIGKILL once its first checkpoint is on disk."""
+    command = ["mpirun", "-n", "2", "--oversubscribe", "--quiet", sys.executable, "-m", "pisph", "case", *CASE,
+               "--out", str(directory), "--quiet"]
+    run = subprocess.Popen(command, cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True)
+    deadline = time.time() + 300
+    while not (directory / "checkpoint.h5").is_file():
+        assert run.poll() is None and time.time() < deadline, "no checkpoint before the run ended"
+        time.sleep(0.1)
+    time.sleep(1.0)  # let it run on past the checkpoint: the restart must drop what came after
+    os.killpg(run.pid, signal.SIGKILL)
+    run.wait(timeout=30)
+    assert not (directory / "summary.json").is_file()
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("uninterrupted")
+    result = _mpirun(2, "-m", "pisph", "case", *CASE, "--out", directory, "--quiet")
+    assert result.returncode == 0, result.stderr
+    return directory
+
+
+def test_killed_run_restarted_on_the_same_ranks_repeats_it_bit_for_bit(tmp_path, uninterrupted):
+    _killed_after_checkpoint(tmp_path)
+    result = _mpirun(2, "-m", "pisph", "case", *CASE, "--restart", tmp_path, "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "gauges.csv").read_bytes() == (uninterrupted / "gauges.csv").read_bytes()
+    assert (tmp_path / "timeseries.csv").read_bytes() == (uninterrupted / "timeseries.csv").read_bytes()
+    import h5py
+    with h5py.File(tmp_path / "particles.h5") as a, h5py.File(uninterrupted / "particles.h5") as b:
+        assert list(a["frames"]) == list(b["frames"])
+        last = list(a["frames"])[-1]
+        assert np.array_equal(a[f"frames/{last}/x"][()], b[f"frames/{last}/x"][()])
+
+
+def test_two_rank_checkpoint_restarted_on_one_rank(tmp_path, uninterrupted):
+    _killed_after_checkpoint(tmp_path)
+    result = _mpirun(1, "-m", "pisph", "case", *CASE, "--restart", tmp_path, "--quiet")
+    assert result.returncode == 0, result.stderr
+    one, two = _gauges(tmp_path), _gauges(uninterrupted)
+    assert one.shape == two.shape and np.array_equal(one[:, 0], two[:, 0])
+    # the slabs are cut anew: each PPE solve then differs by about rtol (1e-8) times the conditioning;
+    # 1e-6 m is 5e-5 of the wave's amplitude and far below what a lost or doubled particle makes (1e-3 m)
+    assert np.nanmax(np.abs(one - two)) < 1e-6
+
+
+def test_restart_from_another_scene_is_refused_naming_the_key(tmp_path, uninterrupted):
+    import shutil
+    shutil.copytree(uninterrupted, tmp_path / "run")
+    result = _mpirun(1, "-m", "pisph", "case", *CASE, "dx=0.0125", "--restart", tmp_path / "run", "--quiet")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "the checkpoint is of another scene: dx (0.01 there, 0.0125 here)" in result.stderr
