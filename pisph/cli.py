@@ -59,8 +59,8 @@ def parse_overrides(words: list[str]) -> dict[str, object]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m pisph", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="python -m pisph", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("list", help="list the registered cases")
     case = sub.add_parser("case", help="run a registered case")
     case.add_argument("name")
@@ -90,12 +90,27 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+class UsageError(Exception):
+    """A command line argparse cannot read."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, not argparse's usage block and exit
+        raise UsageError(message)
+
+
+_handler: logging.Handler | None = None  # the one handler main() installs (called again, it replaces it)
+
+
 def _configure_logging(rank: int, size: int) -> None:
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter(f"%(asctime)s [rank {rank}/{size}] %(levelname)s %(name)s: %(message)s",
-                                           "%H:%M:%S"))
+    global _handler
     root = logging.getLogger()
-    root.addHandler(handler)
+    if _handler is not None:
+        root.removeHandler(_handler)
+    _handler = logging.StreamHandler(sys.stderr)
+    _handler.setFormatter(logging.Formatter(f"%(asctime)s [rank {rank}/{size}] %(levelname)s %(name)s: %(message)s",
+                                            "%H:%M:%S"))
+    root.addHandler(_handler)
     root.setLevel(logging.INFO if rank == 0 else logging.WARNING)
 
 
@@ -120,7 +135,11 @@ def _compare(directory: Path, data: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ours, petsc_options = _split_argv(argv)
-    args = _parser().parse_args(ours)
+    try:
+        args = _parser().parse_args(ours)
+    except UsageError as exc:
+        print(f"pisph: {exc} (python -m pisph -h for help)", file=sys.stderr)
+        return 2
     import petsc4py
     petsc4py.init([sys.argv[0], *petsc_options])
     from mpi4py import MPI

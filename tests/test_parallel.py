@@ -80,6 +80,13 @@ def test_failure_on_one_rank_ends_both(how, code, tmp_path):
         # the same one-line message on both ranks
         messages = [(tmp_path / f"rank{rank}.txt").read_text() for rank in (0, 1)]
         assert messages[0] == messages[1] and "blow-up" in messages[0] and "\n" not in messages[0]
+        # what was written before the failure is whole: the snapshots, their XDMF index, the summary
+        import h5py
+        with h5py.File(tmp_path / "out" / "particles.h5", "r") as h5:
+            frames = list(h5["frames"])
+            assert frames and h5[f"frames/{frames[-1]}/x"].shape[0] > 0
+        assert (tmp_path / "out" / "particles.xmf").read_text().count("<Grid Name=\"frame") == len(frames)
+        assert "blow-up" in json.loads((tmp_path / "out" / "summary.json").read_text())["failure"]
     else:
         assert "pisph: rank 1 failed: RuntimeError: injected failure on rank 1" in result.stderr
 

@@ -2,7 +2,7 @@
 
     mpirun -n 2 python tests/mpi/fail_on_one_rank.py blowup|exception DIR
 
-Each rank that sees a SimulationError writes its message to DIR/rank<N>.txt.
+Each rank that sees a SimulationError writes its message to DIR/rank<N>.txt; the run's output goes to DIR/out.
 """
 import sys
 from pathlib import Path
@@ -13,7 +13,7 @@ from mpi4py import MPI
 import pisph
 
 how = sys.argv[1]
-sim = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=1.0))
+sim = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=1.0), output_dir=Path(sys.argv[2]) / "out")
 sim.step()
 rank = MPI.COMM_WORLD.rank
 if rank == 1:
