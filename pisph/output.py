@@ -188,10 +188,7 @@ class OutputWriter:
                 for name, recs in records["profiles"].items() for rec in recs
                 for z, u, w in zip(rec["z"], rec["u"], rec["w"])]
         if records["profiles"]:
-            with open(self.directory / "profiles.csv", "w", newline="") as f:
-                writer = csv.writer(f)
-                writer.writerow(["name", "requested_time", "time", "z", "u", "w"])
-                writer.writerows(rows)
+            self._table("profiles.csv", ["name", "requested_time", "time", "z", "u", "w"], list(zip(*rows)))
         if "instruments" in self._h5:
             del self._h5["instruments"]
         group = self._h5.create_group("instruments")
@@ -213,10 +210,12 @@ class OutputWriter:
         self._h5.flush()
 
     def _table(self, filename: str, header: list[str], columns: list[np.ndarray]) -> None:
-        with open(self.directory / filename, "w", newline="") as f:
+        temporary = self.directory / (filename + ".tmp")  # renamed when whole: a kill leaves the last one
+        with open(temporary, "w", newline="") as f:
             writer = csv.writer(f)
             writer.writerow(header)
             writer.writerows(zip(*(np.asarray(c).tolist() for c in columns)))
+        os.replace(temporary, self.directory / filename)
 
     def series_row(self, row: dict[str, float]) -> None:
         if self.root:

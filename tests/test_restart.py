@@ -72,3 +72,25 @@ def test_restart_from_another_scene_is_refused_naming_the_key(tmp_path, uninterr
     result = _mpirun(1, "-m", "pisph", "case", *CASE, "dx=0.0125", "--restart", tmp_path / "run", "--quiet")
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "the checkpoint is of another scene: dx (0.01 there, 0.0125 here)" in result.stderr
+
+
+def test_a_run_killed_while_writing_leaves_readable_output(tmp_path):
+    # snapshots every millisecond of the dam break: the kill comes while frames are being written
+    import h5py
+    import xml.etree.ElementTree as ET
+    command = [sys.executable, "-m", "pisph", "case", "dam_break", "dx=0.0073", "output.interval=0.001", "--out",
+               str(tmp_path), "--quiet"]
+    run = subprocess.Popen(command, cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    index = tmp_path / "particles.xmf"
+    deadline = time.time() + 300
+    while not (index.is_file() and index.read_text().count("<Grid Name=\"frame") >= 10):
+        assert run.poll() is None and time.time() < deadline
+        time.sleep(0.05)
+    run.kill()
+    run.wait(timeout=30)
+    grids = ET.parse(index).getroot().findall("./Domain/Grid/Grid")
+    assert len(grids) >= 10
+    with h5py.File(tmp_path / "particles.h5", "r") as h5:
+        for grid in grids:  # every frame the index names is whole
+            for item in grid.findall(".//DataItem"):
+                assert h5[item.text.split(":")[1]].shape == (int(item.get("Dimensions")),)
