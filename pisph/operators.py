@@ -134,6 +134,29 @@ def _floored_inverse(m11, m12, m22, floor):
     return alpha + beta * m11, beta * m12, alpha + beta * m22
 
 
+@njit(cache=True, inline="always")
+def _corrected_gradient(a, offsets, indices, x, z, p, volume, h, kernel, min_eigenvalue):
+    """L_a sum_b V_b (P_b - P_a) grad_a W_ab of one particle (`pressure_gradient_corrected`)."""
+    sx = sz = 0.0
+    m11 = m12 = m22 = 0.0
+    for k in range(offsets[a], offsets[a + 1]):
+        b = indices[k]
+        rx = x[a] - x[b]
+        rz = z[a] - z[b]
+        r = math.sqrt(rx * rx + rz * rz)
+        dw = kernel_derivative(r, h, kernel)
+        if dw == 0.0:
+            continue
+        f = volume[b] * dw / r
+        sx += f * (p[b] - p[a]) * rx
+        sz += f * (p[b] - p[a]) * rz
+        m11 -= f * rx * rx
+        m12 -= f * rx * rz
+        m22 -= f * rz * rz
+    l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
+    return l11 * sx + l12 * sz, l12 * sx + l22 * sz
+
+
 @njit(cache=True)
 def pressure_gradient_corrected(offsets, indices, x, z, p, volume, coefficient, kind, h, kernel, n_out,
                                 min_eigenvalue):
@@ -151,25 +174,21 @@ def pressure_gradient_corrected(offsets, indices, x, z, p, volume, coefficient, 
     for a in range(n_out):
         if kind[a] != FLUID:
             continue
-        sx = sz = 0.0
-        m11 = m12 = m22 = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            rx = x[a] - x[b]
-            rz = z[a] - z[b]
-            r = math.sqrt(rx * rx + rz * rz)
-            dw = kernel_derivative(r, h, kernel)
-            if dw == 0.0:
-                continue
-            f = volume[b] * dw / r
-            sx += f * (p[b] - p[a]) * rx
-            sz += f * (p[b] - p[a]) * rz
-            m11 -= f * rx * rx
-            m12 -= f * rx * rz
-            m22 -= f * rz * rz
-        l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
-        gx[a] = (l11 * sx + l12 * sz) * coefficient[a]
-        gz[a] = (l12 * sx + l22 * sz) * coefficient[a]
+        sx, sz = _corrected_gradient(a, offsets, indices, x, z, p, volume, h, kernel, min_eigenvalue)
+        gx[a] = sx * coefficient[a]
+        gz[a] = sz * coefficient[a]
+    return gx, gz
+
+
+@njit(cache=True)
+def corrected_gradient_where(offsets, indices, x, z, p, volume, mask, h, kernel, n_out, min_eigenvalue):
+    """grad P of `pressure_gradient_corrected` (no coefficient) for the particles a < n_out with mask[a]; 0
+    elsewhere."""
+    gx = np.zeros(n_out)
+    gz = np.zeros(n_out)
+    for a in range(n_out):
+        if mask[a]:
+            gx[a], gz[a] = _corrected_gradient(a, offsets, indices, x, z, p, volume, h, kernel, min_eigenvalue)
     return gx, gz
 
 

@@ -249,10 +249,18 @@ def coefficient_jump_flux(offsets, indices, x, z, u, w, volume, coefficient, kin
     for a in range(n_out):
         if kind[a] != FLUID:
             continue
+        uniform = True  # every fluid neighbour at a's coefficient: J_a = 0 (most of clear water)
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if kind[b] == FLUID and coefficient[b] != coefficient[a]:
+                uniform = False
+                break
+        if uniform:
+            continue
         total = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
-            if kind[b] != FLUID:
+            if kind[b] != FLUID or coefficient[b] == coefficient[a]:
                 continue
             rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
             if dw == 0.0:

@@ -163,9 +163,8 @@ class Projection:
             band = self.interface.band(x, z, p.kind)
             extrapolate_wall_pressure(nl.offsets, nl.indices, x, z, p.kind, pressure, weight_sum, wall_constant,
                                       self.h, self.kernel)
-            gx, gz = operators.pressure_gradient_corrected(nl.offsets, nl.indices, x, z, pressure, volume,
-                                                           np.ones(len(p)), p.kind, self.h, self.kernel, n,
-                                                           self.scheme.gradient_floor)
+            gx, gz = operators.corrected_gradient_where(nl.offsets, nl.indices, x, z, pressure, volume, band,
+                                                        self.h, self.kernel, n, self.scheme.gradient_floor)
             smoothed = self.interface.smooth(nl, x, z, pressure, gx, gz, band, surface, self.h, self.kernel, n)
         [pressure] = self._local(len(p), smoothed)
         return pressure

@@ -172,6 +172,23 @@ def test_still_water_beside_a_porous_block_stays_at_rest_and_hydrostatic(K, n, d
     assert inside.sum() == 400 and (f["zone"][fluid] == -1).sum() == 400
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("K,n,dt_max", [(1e-5, 0.95, 0.01), (1e-9, 0.95, 0.01), (1e-10, 0.2, 0.002)])
+def test_still_water_beside_a_porous_block_for_five_seconds(K, n, dt_max):
+    # the extremes over 5 s: at rest to 0.5 % of sqrt(g d) (7.5 mm/s; measured at most 0.14 / 4.95 / 1.1 mm/s,
+    # the stiffest material's circulation saturating, not growing), hydrostatic to 5 Pa (measured at most
+    # 0.03 / 4.5 / 0.39 Pa)
+    sim = pisph.Simulation(_still_beside_block(K, n, dt_max=dt_max, t_end=5.0))
+    for second in range(1, 6):
+        sim.run(t_end=float(second))
+        f = sim.fields()
+        fluid = f["kind"] == FLUID
+        assert np.hypot(f["u"], f["w"])[fluid].max() < 7.5e-3
+        z, p = f["z"][fluid], f["p"][fluid]
+        deep = z < z.max() - 2.5 * 0.01
+        assert np.ptp(p[deep] - 1000.0 * 9.81 * (z.max() - z[deep])) < 5.0
+
+
 # -- the interface band -----------------------------------------------------------------------------------
 def test_interface_is_where_a_zone_meets_open_water():
     bed = {"name": "bed", "dx": 0.04, "t_end": 1.0, "water_level": 0.4,
