@@ -59,6 +59,10 @@ SMOOTHER_OPTIONS = ("pc_hypre_boomeramg_no_CF", "pc_hypre_boomeramg_relax_type_a
 _OWN_OPTIONS: set[str] = set()
 
 
+class _NotConverged(Exception):
+    """KSP stopped without converging (its reason < 0)."""
+
+
 @dataclass
 class SolveStats:
     iterations: int
@@ -141,7 +145,7 @@ class PressureSolver:
                                                                           self._setup_iterations + 3)))
         try:
             setup, solve = self._solve(b, x, rebuild, follow)
-        except PETSc.Error:
+        except (PETSc.Error, _NotConverged):
             if rebuild:
                 raise self._failure() from None
             # A lagged preconditioner may be too stale: once more with a fresh one, and a fresh KSP
@@ -151,7 +155,7 @@ class PressureSolver:
             self.ksp = self._make_ksp()
             try:
                 setup, solve = self._solve(b, x, True, follow)
-            except PETSc.Error:
+            except (PETSc.Error, _NotConverged):
                 raise self._failure() from None
         result = x.array.copy()
         stats = SolveStats(self.ksp.getIterationNumber(), self.ksp.getResidualNorm(), setup, solve, matrix_seconds)
@@ -173,7 +177,9 @@ class PressureSolver:
         ksp = PETSc.KSP().create(comm=self.comm)
         ksp.setFromOptions()
         ksp.setInitialGuessNonzero(True)
-        ksp.setErrorIfNotConverged(True)
+        # Not KSPSetErrorIfNotConverged: an error raised out of KSPSolve leaves PETSc 3.18's static solve-nesting
+        # counter one up, and from then on it lets "diverged: iteration limit" pass in every later solve of the
+        # process (a second Simulation after a failed one ran on unconverged). The reason is checked in _solve.
         return ksp
 
     def reset(self) -> None:
@@ -195,6 +201,8 @@ class PressureSolver:
         t1 = perf_counter()
         self.ksp.solve(b, x)
         t2 = perf_counter()
+        if self.ksp.getConvergedReason() < 0:
+            raise _NotConverged()
         if rebuild and not follow:
             self._since_setup = 0
             self._setup_iterations = self.ksp.getIterationNumber()

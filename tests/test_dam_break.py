@@ -66,7 +66,8 @@ def test_dam_break_runs_to_the_end(tmp_path):
 @pytest.mark.parametrize("overrides", [
     {"courant": 0.1}, {"courant": 0.5},
     {"h_factor": 1.2}, {"h_factor": 1.8},
-    {"particles_across": 4}, {"particles_across": 40},
+    {"particles_across": 4},
+    pytest.param({"particles_across": 40}, marks=pytest.mark.slow),  # 100 s: a validation run
 ], ids=lambda o: "-".join(f"{k}{v}" for k, v in o.items()))
 def test_dam_break_stays_bounded_at_the_extremes(overrides):
     overrides = dict(overrides)

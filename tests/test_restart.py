@@ -94,3 +94,21 @@ def test_a_run_killed_while_writing_leaves_readable_output(tmp_path):
         for grid in grids:  # every frame the index names is whole
             for item in grid.findall(".//DataItem"):
                 assert h5[item.text.split(":")[1]].shape == (int(item.get("Dimensions")),)
+
+
+def test_a_snapshot_read_back_is_the_state_in_memory(tmp_path):
+    import h5py
+
+    import pisph
+    from pisph.output import SNAPSHOT_FIELDS
+    sim = pisph.Simulation(pisph.load_case("porous_dam_break_liu1999", t_end=0.004), output_dir=tmp_path)
+    sim.run()
+    fields = sim.fields()
+    order = np.argsort(fields["gid"])
+    with h5py.File(tmp_path / "particles.h5", "r") as h5:
+        last = h5[f"frames/{sorted(h5['frames'])[-1]}"]
+        assert last.attrs["time"] == sim.time and last.attrs["step"] == sim.step_count
+        for name in SNAPSHOT_FIELDS:  # every field, bit for bit, in gid order (free_surface as 0/1)
+            assert np.array_equal(last[name][()], fields[name][order].astype(last[name].dtype)), name
+    assert (fields["zone"] == 0).any()  # the porous dam's particles carry their zone
+    sim.close()

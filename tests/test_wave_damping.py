@@ -36,6 +36,7 @@ def _decay(positions: str) -> tuple[float, float]:
     return h5 / scene.wave_maker.amplitude, 1.0 - h25 / h5
 
 
+@pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_filtered_positions_keep_the_wave_the_papers_damp_it():
     # measured (1 rank, A/d = 0.2, courant 0.2, the case's divergence-free source and corrected
     # Laplacian): filtered: crest 1.008 A at 5 d, decay 0.3 % over 20 d; predicted: 0.967 A, decay
@@ -103,6 +104,7 @@ def _still_water_1m(kick: float = 0.0, **overrides) -> float:
     return _still_speed({"dx": 0.005, "t_end": 5.0, "scheme": "pisph", "h_factor": 1.25, **overrides}, kick)
 
 
+@pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_walled_still_water_stays_still_with_the_flume_scheme_at_the_wider_kernel():
     # The case's scheme (divergence-free source, corrected Laplacian) at its h = 1.3 dx: no surface mode
     # (tests/test_stability.py); measured largest speed at 5 s: 1.5e-5 m/s (1.1e-5 at h = 1.25 dx), against
@@ -118,15 +120,18 @@ def test_walled_still_water_stays_still_with_the_flume_scheme_at_the_wider_kerne
 # sqrt(g d), an order above what the still cases reach.
 
 
+@pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_walled_shallow_still_water_stays_still_with_the_density_invariant_flume_solver():
     assert _still_water_1m(**DENSITY_INVARIANT) < STILL
 
 
+@pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_walled_still_water_grows_the_surface_mode_at_the_wider_kernel_with_the_density_invariant_source():
     # The paper-like h = 1.3 dx: 0.023 m/s at 5 s (above); the bound, 10 STILL, is 2.3 times below it.
     assert _still_water_1m(h_factor=1.3, **DENSITY_INVARIANT) > 10 * STILL
 
 
+@pytest.mark.slow  # 5 s of a 1 m tank each (30 s): a validation run
 @pytest.mark.parametrize("overrides", [{"tank.lid": True, "tank.height": DEPTH, "h_factor": 1.3},
                                        {"kernel": "wendland_c2", "h_factor": 1.3}], ids=["lid", "wendland"])
 def test_walled_still_water_stays_still_without_surface_or_with_the_narrower_kernel(overrides):
@@ -135,6 +140,7 @@ def test_walled_still_water_stays_still_without_surface_or_with_the_narrower_ker
     assert _still_water_1m(**overrides, **DENSITY_INVARIANT) < STILL
 
 
+@pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_under_relaxed_density_source_keeps_a_kicked_surface_still():
     # At h = 1.3 dx, periodic (no walls to seed it), kicked with rms 5e-5 m/s (largest initial speed
     # 1.9e-4 m/s): with the paper's source (relaxation 1) the second-layer mode grows (measured 0.042 m/s
