@@ -64,8 +64,8 @@ def test_dam_break_runs_to_the_end(tmp_path):
 
 
 @pytest.mark.parametrize("overrides", [
-    {"courant": 0.1}, {"courant": 0.5},
-    {"h_factor": 1.2}, {"h_factor": 1.8},
+    pytest.param({"courant": 0.1}, marks=pytest.mark.slow), {"courant": 0.5},  # slow: 12-20 s validation runs
+    pytest.param({"h_factor": 1.2}, marks=pytest.mark.slow), pytest.param({"h_factor": 1.8}, marks=pytest.mark.slow),
     {"particles_across": 4},
     pytest.param({"particles_across": 40}, marks=pytest.mark.slow),  # 100 s: a validation run
 ], ids=lambda o: "-".join(f"{k}{v}" for k, v in o.items()))

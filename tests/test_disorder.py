@@ -5,6 +5,7 @@ A 1 m x 0.1 m walled tank at dx = d/10 under `solitary_flat`'s numerics, every f
 by a seeded uniform random offset of up to 0.05 dx in x and z, run for 6 s (about 5 s each).
 """
 import numpy as np
+import pytest
 
 import pisph
 from pisph.particles import FLUID
@@ -43,6 +44,7 @@ def test_disordered_still_water_settles_with_the_flume_scheme():
     assert _largest_speed() < 5e-3
 
 
+@pytest.mark.slow  # a validation of the paper's scheme: the default suite keeps under 10 minutes
 def test_disordered_still_water_boils_with_the_papers_source_and_laplacian():
     # The same tank with the paper's pair, the density-invariant source (Eq. 10) and Eq. (20): the speeds
     # fall to 5e-3 m/s by 2 s, then grow at the surface and the walls to 0.064 m/s at 6 s (measured; 0.1 m/s

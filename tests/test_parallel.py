@@ -125,6 +125,7 @@ def test_periodic_poiseuille_reaches_the_parabolic_profile(tmp_path, ranks):
     assert summary["max_w"] < 0.02  # the flow stays parallel to the walls
 
 
+@pytest.mark.slow  # 40 s; the particle-by-particle test covers the halo sums in the default suite
 def test_gauges_on_a_slab_cut_read_the_same_on_two_ranks_as_on_one(tmp_path):
     # A solitary wave (A/d = 0.2, dx = d/10, to t = 2.3 s, ksp_rtol = 1e-10) passes instruments placed on
     # the cut between the two slabs, where the sums run over particles of both ranks. As in the

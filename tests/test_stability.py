@@ -23,6 +23,7 @@ def _modes(overrides=DENSITY_INVARIANT, **more):
     return still_surface_modes(scene)[0]
 
 
+@pytest.mark.slow  # a validation of the paper's scheme (10-30 s): the default suite keeps under 10 minutes
 def test_second_layer_mode_grows_with_the_wider_cubic_spline():
     # h = 1.3 dx: a real eigenvalue 1.0128 (growth x12 per second at dt = 5.1 ms): the heights of the
     # second layer's particles alternating from particle to particle (2 dx), a creep (the velocities,
@@ -59,6 +60,7 @@ def test_no_surface_mode_grows_with_the_flume_scheme_at_the_papers_kernel_width(
 @pytest.mark.parametrize("half", [scheme_variant("pisph", laplacian="standard"),
                                   scheme_variant("pisph", ppe_source="density_invariant", density_relaxation=1.0)],
                          ids=["divergence_free_with_eq20", "density_invariant_corrected"])
+@pytest.mark.slow  # a validation of the paper's scheme (10-30 s): the default suite keeps under 10 minutes
 def test_it_takes_both_the_source_and_the_laplacian(half):
     # Either change alone leaves a growing surface mode at h = 1.3 dx (measured 1.56 % per step,
     # oscillating, for the divergence-free source with Eq. 20; 1.82 %, monotone, for the density-invariant
@@ -66,6 +68,7 @@ def test_it_takes_both_the_source_and_the_laplacian(half):
     assert surface_growth(_modes(half, h_factor=1.3)) > 5e-3
 
 
+@pytest.mark.slow  # a validation of the paper's scheme (10-30 s): the default suite keeps under 10 minutes
 def test_the_papers_time_scheme_grows_a_surface_mode_at_any_of_these_widths():
     # still_water's own solver block (the paper's: PPE at the predicted positions, trapezoid update, no
     # shifting) at h = 1.25 dx: a second-layer creep of 1.02 % per step (1.04 % at 1.2, 0.98 % at 1.3;
