@@ -76,6 +76,8 @@ def test_failure_on_one_rank_ends_both(how, code, tmp_path):
     elapsed = time.monotonic() - start
     assert result.returncode == code
     assert elapsed < 60  # startup and numba load included; a hang would hit the 120 s timeout
+    # from the failure to the end of the job on both ranks: within 10 s (measured about 1 s)
+    assert time.time() - float((tmp_path / "injected.txt").read_text()) < 10.0
     if how == "blowup":
         # the same one-line message on both ranks
         messages = [(tmp_path / f"rank{rank}.txt").read_text() for rank in (0, 1)]

@@ -5,6 +5,7 @@
 Each rank that sees a SimulationError writes its message to DIR/rank<N>.txt; the run's output goes to DIR/out.
 """
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,8 @@ if rank == 1:
         def broken(*args, **kwargs):
             raise RuntimeError("injected failure on rank 1")
         sim.projection.advance = broken  # an unexpected exception inside the step
+if rank == 1:
+    (Path(sys.argv[2]) / "injected.txt").write_text(repr(time.time()))  # when the failure was set up
 try:
     sim.run()
 except pisph.SimulationError as exc:
