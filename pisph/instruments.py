@@ -55,7 +55,7 @@ class InstrumentSet:
         self.scene = scene
         self.decomposition = decomposition
         self.spec = scene.instruments
-        self.level = scene.still_level  # eta is measured from it
+        self.level = scene.still_level  # eta counts from it
         self.kernel = kernel_id(scene.kernel)
         tank = scene.tank
         self.times: list[float] = []

@@ -194,7 +194,7 @@ class Projection:
         """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (the
         drag's u*/(1 + dt a) divided back), the first part here and J, the coefficient's jump, in
         `coefficient_jump_source` at the matrix's positions. The plain div(u*/(1 + dt a))/dt differs from it
-        by a discretisation error where c jumps: measured in still water beside a porous block
+        by a discretisation error where c jumps: in still water beside a porous block it made
         (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
         K_p = 1e-10 m^2."""
         factor = self._factor

@@ -10,7 +10,7 @@ and JSON) and plots in DIR.
   impermeable floor (the numerics' own decay); the crest height H/H_i along the bed against Packwood &
   Peregrine (1980), the pressure pairs P1-P6.
 - `porous_dam_breaks`: the two laboratory dam breaks through a rock dam, their free surface against
-  the measured profiles (`surface_profiles.py`).
+  the laboratory profiles (`surface_profiles.py`).
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 
 
 def validation_dir() -> Path:
-    """The measured laboratory data (../shared/validation beside the repository, or PISPH_VALIDATION)."""
+    """The laboratory data (../shared/validation beside the repository, or PISPH_VALIDATION)."""
     return Path(os.environ.get("PISPH_VALIDATION", Path(__file__).resolve().parents[2] / "shared" / "validation"))
 
 
@@ -177,7 +177,7 @@ def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
 # -- porous_dam_breaks --------------------------------------------------------------------------------
 def _dam_break_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
     from .surface_profiles import compare_run
-    lines = ["# Porous dam breaks: free surface against the measured profiles", "",
+    lines = ["# Porous dam breaks: free surface against the laboratory profiles", "",
              "| case | t [s] | RMS [mm] | max [mm] |", "|---|---|---|---|"]
     written = []
     for run in runs:

@@ -1,4 +1,4 @@
-"""Free-surface profiles eta(x) of a finished run against measured ones (the laboratory dam breaks of
+"""Free-surface profiles eta(x) of a finished run against lab ones (the laboratory dam breaks of
 ../shared/validation/).
 
 eta(x) at a snapshot is the water column over x: the fluid particles' area per unit length, smoothed
@@ -6,7 +6,7 @@ along x by the gauges' 1-D kernel (`interpolation.column_depth`, normalised by t
 the tank), plus the floor height there. Inside a porous zone that is where the particles' surface is: the
 model fills the pores with water particles at full density (METHOD section 1), so it is not the surface
 a gauge in the stones would see (docs/validation.md#porous_dam_breaks). A
-measured file is a CSV of x_m, eta_m with `#` comment lines, its time in its name (`..._t0.35s.csv`).
+lab file is a CSV of x_m, eta_m with `#` comment lines, its time in its name (`..._t0.35s.csv`).
 
     python -m pisph compare RUN_DIR DATA_DIR   ->  RUN_DIR/surface_comparison.{csv,json,png}
 """
@@ -26,8 +26,8 @@ from .particles import FLUID
 TIME_IN_NAME = re.compile(r"_t(\d+(?:\.\d+)?)s\.csv$")
 
 
-def measured_profiles(data_dir: str | Path) -> dict[float, np.ndarray]:
-    """{time: (k, 2) array of x, eta} of every measured file in `data_dir`."""
+def lab_profiles(data_dir: str | Path) -> dict[float, np.ndarray]:
+    """{time: (k, 2) array of x, eta} of every lab file in `data_dir`."""
     data_dir = Path(data_dir)
     profiles = {}
     for path in sorted(data_dir.glob("*.csv")):
@@ -38,7 +38,7 @@ def measured_profiles(data_dir: str | Path) -> dict[float, np.ndarray]:
         body = np.array([[float(v) for v in row.split(",")] for row in rows[1:]])
         profiles[float(match.group(1))] = body
     if not profiles:
-        raise SceneError(f"{data_dir}: no measured profile (files named ..._t<time>s.csv)")
+        raise SceneError(f"{data_dir}: no lab profile (files named ..._t<time>s.csv)")
     return profiles
 
 
@@ -56,7 +56,7 @@ def snapshot_elevation(frame, xs: np.ndarray, dx: float, tank) -> np.ndarray:
 
 
 def single_valued(data: np.ndarray) -> np.ndarray:
-    """The measured points less those at a repeated x: corners of a vertical step in a digitised line (the
+    """The lab points less those at a repeated x: corners of a vertical step in a digitised line (the
     gate at t = 0), where the surface has no single height."""
     xs = data[:, 0]
     _, index, counts = np.unique(xs, return_index=True, return_counts=True)
@@ -64,21 +64,21 @@ def single_valued(data: np.ndarray) -> np.ndarray:
 
 
 def compare_run(run_dir: str | Path, data_dir: str | Path) -> list[dict]:
-    """RMS difference [m] between the run's eta(x) and every measured profile, at the snapshot nearest each
-    measured time; writes surface_comparison.csv/.json and a plot beside the run."""
+    """RMS difference [m] between the run's eta(x) and every lab profile, at the snapshot nearest each
+    lab time; writes surface_comparison.csv/.json and a plot beside the run."""
     import h5py
 
     from .scene import Scene
     run_dir = Path(run_dir)
     info = json.loads((run_dir / "run_info.json").read_text())
     scene = Scene.from_dict(info["scene"])
-    measured = measured_profiles(data_dir)
+    lab = lab_profiles(data_dir)
     rows, curves = [], []
     with h5py.File(run_dir / "particles.h5", "r") as h5:
         frames = h5["frames"]
         times = np.array([frames[name].attrs["time"] for name in frames])
         names = list(frames)
-        for t, data in sorted(measured.items()):
+        for t, data in sorted(lab.items()):
             k = int(np.argmin(np.abs(times - t)))
             if abs(times[k] - t) > 0.5 * scene.output.interval + 1e-9:
                 continue  # the run did not get there
@@ -116,7 +116,7 @@ def _plot(path: Path, curves, scene) -> None:
             x0, x1, z0, z1 = zone.bounds()
             ax.axvspan(x0, x1, color="0.9")
         ax.plot(dense, eta, "b-", lw=1, label="pisph")
-        ax.plot(xs, lab, "ko", ms=3, label="measured")
+        ax.plot(xs, lab, "ko", ms=3, label="laboratory")
         ax.set_title(f"t = {t:g} s", fontsize=9)
     for ax in axes.ravel()[len(curves):]:
         ax.axis("off")
@@ -125,7 +125,7 @@ def _plot(path: Path, curves, scene) -> None:
         ax.set_xlabel("x [m]")
     for ax in axes[:, 0]:
         ax.set_ylabel("eta [m]")
-    fig.suptitle(f"{scene.name}: free surface, pisph and measured (porous zones shaded)", fontsize=10)
+    fig.suptitle(f"{scene.name}: free surface, pisph and laboratory (porous zones shaded)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

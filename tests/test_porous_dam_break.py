@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pisph.studies import validation_dir
-from pisph.surface_profiles import compare_run, measured_profiles
+from pisph.surface_profiles import compare_run, lab_profiles
 from test_parallel import _mpirun
 
 # RMS [mm] measured on 2026-12-17 (dx 4 / 5 mm, 1 rank), the later times; the bound below is 1.25 times the
@@ -18,8 +18,8 @@ pytestmark = pytest.mark.skipif(not validation_dir().is_dir(), reason="needs ../
 
 
 @pytest.mark.parametrize("case", sorted(MEASURED_RMS_MM))
-def test_measured_profiles_are_read(case):
-    profiles = measured_profiles(validation_dir() / case)
+def test_lab_profiles_are_read(case):
+    profiles = lab_profiles(validation_dir() / case)
     assert min(profiles) == 0.0 and len(profiles) in (6, 12)
     for data in profiles.values():
         assert data.shape[1] == 2 and np.all((data[:, 1] > 0.0) & (data[:, 1] < 0.4))
@@ -39,5 +39,5 @@ def test_dam_break_free_surface_against_the_measurements(tmp_path, case):
     # the start: the digitised points scatter by about 2 mm and the lattice puts the downstream water
     # 2-4 mm below the digitised level (0.022-0.026 m read as 0.020 / 0.025 m)
     assert first["rms_m"] < 0.005
-    assert len(later) == len(measured_profiles(validation_dir() / case)) - 1
+    assert len(later) == len(lab_profiles(validation_dir() / case)) - 1
     assert max(r["rms_m"] for r in later) < 1.25e-3 * MEASURED_RMS_MM[case]
