@@ -111,6 +111,6 @@ def read(directory: Path, scene, decomposition) -> tuple[Particles, np.ndarray |
     everything = Particles(**payload["particles"])
     if counts.size == decomposition.size:  # the same slabs, each rank its own particles in their order
         start = int(counts[:decomposition.rank].sum())
-        return everything.take(slice(start, start + int(counts[decomposition.rank]))).take(
-            np.arange(int(counts[decomposition.rank]))), payload["cuts"], payload["state"]
+        mine = np.arange(start, start + int(counts[decomposition.rank]))
+        return everything.take(mine), payload["cuts"], payload["state"]
     return decomposition.distribute(everything), None, payload["state"]

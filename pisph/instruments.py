@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import still_water
 from .interpolation import COLUMN_H_FACTOR, column_depth, point_sums
 from .kernels import kernel_id
 from .particles import FLUID, Particles
@@ -86,7 +87,6 @@ class InstrumentSet:
         scene = self.scene
         if scene.water_level is None or xs.size == 0:
             return self.level - scene.tank.floor_at(xs)
-        from .geometry import still_water
         x, _ = still_water(scene)
         order = np.argsort(xs, kind="stable")
         still = np.empty(xs.size)

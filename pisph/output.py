@@ -61,6 +61,15 @@ def directory_problem(directory: Path, overwrite: bool) -> str | None:
     return None
 
 
+def _xdmf_item(name: str, count: int, frame_path: str) -> str:
+    """The XDMF DataItem of snapshot dataset `name` (free_surface is stored as 0/1 bytes)."""
+    dtype = np.dtype(FIELD_TYPES[name])
+    kind = "Float" if dtype.kind == "f" else ("UChar" if dtype == np.bool_ else "Int")
+    size = 1 if dtype == np.bool_ else dtype.itemsize
+    return (f'<DataItem Dimensions="{count}" NumberType="{kind}" Precision="{size}" Format="HDF">'
+            f'{frame_path}/{name}</DataItem>')
+
+
 class OutputWriter:
     def __init__(self, directory: str | Path, decomposition, overwrite: bool = False, resume: dict | None = None) -> None:
         self.directory = Path(directory)
@@ -148,18 +157,12 @@ class OutputWriter:
         grids = []
         for frame, time, count in self._xdmf_frames:
             path = f"particles.h5:/frames/{frame:06d}"
-
-            def item(name: str, h5_name: str | None = None, where: str = path) -> str:
-                dtype = np.dtype(FIELD_TYPES[name])
-                kind = "Float" if dtype.kind == "f" else ("UChar" if dtype == np.bool_ else "Int")
-                size = 1 if dtype == np.bool_ else dtype.itemsize
-                return (f'<DataItem Dimensions="{count}" NumberType="{kind}" Precision="{size}" Format="HDF">'
-                        f'{where}/{h5_name or name}</DataItem>')
-            attributes = "".join(f'<Attribute Name="{name}" AttributeType="Scalar" Center="Node">{item(name)}'
+            item = {name: _xdmf_item(name, count, path) for name in SNAPSHOT_FIELDS}
+            attributes = "".join(f'<Attribute Name="{name}" AttributeType="Scalar" Center="Node">{item[name]}'
                                  f'</Attribute>' for name in SNAPSHOT_FIELDS if name not in ("x", "z"))
             grids.append(f'<Grid Name="frame{frame:06d}" GridType="Uniform"><Time Value="{time!r}"/>'
                          f'<Topology TopologyType="Polyvertex" NumberOfElements="{count}"/>'
-                         f'<Geometry GeometryType="X_Y_Z">{item("x")}{item("z")}'
+                         f'<Geometry GeometryType="X_Y_Z">{item["x"]}{item["z"]}'
                          f'<DataItem Dimensions="{count}" NumberType="Float" Precision="8" Format="HDF">'
                          f'particles.h5:/zeros</DataItem></Geometry>{attributes}</Grid>')
         text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain>'

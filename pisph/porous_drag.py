@@ -10,7 +10,7 @@ f = a u is met exactly). The projection therefore scales the predicted velocity 
 the same factor into the PPE's coefficient c = 1/(rho0 (1 + dt a)), so that the velocity the PPE makes
 divergence-free is the one the particles get. A drag applied to u* alone would leave c = 1/rho0 and the
 pressure wrong by the factor 1 + dt a (in still water the hydrostatic pressure inside the medium would be
-rho0 g z / (1 + dt a)): tests/test_porous_drag.py sees that. Any K_p is stable: the factor lies in (0, 1].
+rho0 g z / (1 + dt a)): tests/test_porous.py sees that. Any K_p is stable: the factor lies in (0, 1].
 """
 from __future__ import annotations
 

@@ -72,7 +72,9 @@ class Projection:
         # porous stages, only where the scene has zones
         self.drag = PorousDrag(scene) if scene.porous else None
         self._factor = None  # the step's 1/(1 + dt a) with porous zones
-        # the divergence-free source in the flux form of the variable-coefficient matrix (`porous_source`)
+        self._prediction = None  # the step's u*, w* before the drag
+        # the divergence-free source in the flux form of the variable-coefficient matrix
+        # (`porous_divergence_free_source`)
         self._jump_source = bool(scene.porous) and scheme.ppe_source == "divergence_free"
         if self._jump_source:
             self._source = self.porous_divergence_free_source
@@ -153,6 +155,7 @@ class Projection:
         (Eq. 4, point-implicit; `porous_drag.py`). Every particle's zone comes from its position."""
         self.drag.locate(p)
         self._factor = factor = self.drag.implicit_factor(p, dt)
+        self._prediction = (u_star, w_star)
         return u_star * factor, w_star * factor, coefficient * factor
 
     def interface_pressure(self, p, nl, x, z, pressure, surface, volume, weight_sum, wall_constant, n):
@@ -191,21 +194,21 @@ class Projection:
                                              n) / dt
 
     def porous_divergence_free_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
-        """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (the
-        drag's u*/(1 + dt a) divided back), the first part here and J, the coefficient's jump, in
+        """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (kept by
+        `porous_drag`; the u_star given is the dragged one), the first part here and J, the coefficient's jump, in
         `coefficient_jump_source` at the matrix's positions. The plain div(u*/(1 + dt a))/dt differs from it
         by a discretisation error where c jumps: in still water beside a porous block it made
         (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
         K_p = 1e-10 m^2."""
-        factor = self._factor
-        return factor[:n] * self.divergence_free_source(p, nl, x_star, z_star, u_star / factor, w_star / factor,
-                                                        volume, rho_star, dt, n)
+        u_raw, w_raw = self._prediction
+        return self._factor[:n] * self.divergence_free_source(p, nl, x_star, z_star, u_raw, w_raw, volume, rho_star,
+                                                              dt, n)
 
     def coefficient_jump_source(self, p, nl, x, z, u_star, w_star, volume, coefficient, dt, n):
         """rho0 J(u*)/dt (`ppe_assembly.coefficient_jump_flux`), u* before the drag, at the matrix's positions."""
-        factor = self._factor
-        jump = coefficient_jump_flux(nl.offsets, nl.indices, x, z, u_star / factor, w_star / factor, volume,
-                                     coefficient, p.kind, self.h, self.kernel, n)
+        u_raw, w_raw = self._prediction
+        jump = coefficient_jump_flux(nl.offsets, nl.indices, x, z, u_raw, w_raw, volume, coefficient, p.kind, self.h,
+                                     self.kernel, n)
         return self.scene.physics.rho0 * jump / dt
 
     # -- where the PPE and the gradient are evaluated ----------------------------------

@@ -330,19 +330,16 @@ class Simulation:
             raise SimulationError(message)
 
     def _checkpoint_due(self) -> bool:
-        """At the simulated-time interval, or when the wall-clock interval has passed on rank 0 (collective)."""
+        """At the simulated-time interval, or when the wall-clock interval has passed on any rank (collective)."""
         due = self.time >= self._next_checkpoint - 1e-12
         wall = self.scene.output.checkpoint_wall
-        if wall > 0:
-            late = perf_counter() - self._last_checkpoint_wall >= wall
-            due = due or bool(self.decomposition.comm.bcast(late, root=0) if not self.decomposition.serial else late)
+        if wall > 0:  # every rank takes the slowest clock's word
+            due = due or self.decomposition.max(perf_counter() - self._last_checkpoint_wall) >= wall
         return due
 
     def _write_checkpoint(self) -> None:
         from . import checkpoint
-        interval = self.scene.output.checkpoint_interval
-        if interval > 0:
-            self._next_checkpoint = (math.floor(self.time / interval + 1e-9) + 1) * interval
+        self._next_checkpoint = _next_multiple(self.time, self.scene.output.checkpoint_interval)
         self._last_checkpoint_wall = perf_counter()
         checkpoint.write(self, self.output.directory)
 
@@ -351,8 +348,9 @@ class Simulation:
         if self.instruments.active:
             self.output.instruments(self.instruments.records())
         self._last_snapshot = self.time
-        interval = self.scene.output.interval
-        if interval > 0:
-            self._next_output = (math.floor(self.time / interval + 1e-9) + 1) * interval
-        else:
-            self._next_output = math.inf
+        self._next_output = _next_multiple(self.time, self.scene.output.interval)
+
+
+def _next_multiple(time: float, interval: float) -> float:
+    """The first multiple of `interval` after `time` (inf for interval 0: never)."""
+    return (math.floor(time / interval + 1e-9) + 1) * interval if interval > 0 else math.inf
