@@ -49,122 +49,39 @@ from .particles import FLUID
 
 
 @njit(cache=True, inline="always")
-def _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2):
-    """(rx, rz, r, dW/dr, k_ab, k_ab c_a / c_ab) of the pair (a, b), r = r_a - r_b; k_ab of Eq. (20), 0 outside
-    the support.
+def _pair(rx, rz, vb, ca, cb, h, kernel, eta2):
+    """(r, dW/dr, k_ab, k_ab c_a / c_ab) of the pair (a, b) at separation (rx, rz) = r_a - r_b; k_ab of Eq. (20),
+    0 outside the support.
 
     k_ab = -V_b 2 c_ab (r . grad W)/(r^2 + eta^2), c_ab = 2 c_a c_b / (c_a + c_b) the harmonic mean of the
     coefficients (the flux form of a jump in c); with c = 1/rho this is Eq. (20)'s m_b 8/(rho_a + rho_b)^2.
-    A solid neighbour carries the fluid particle's coefficient (c_ab = c_a): it stands for the fluid's
-    pressure field beyond the wall (`wall_pressure.py`), not for a material of its own. The last value,
-    the pair at a's own coefficient, is what the first-moment correction removes (see `_row`)."""
-    rx = x[a] - x[b]
-    rz = z[a] - z[b]
+    A solid neighbour carries the fluid particle's coefficient (the caller passes c_b = c_a): it stands for the
+    fluid's pressure field beyond the wall (`wall_pressure.py`), not for a material of its own. The last value,
+    the pair at a's own coefficient, is what the first-moment correction removes (see `_row`). Scalars only:
+    array arguments cost numba a reference count a call, three times the pair's arithmetic."""
     dist = math.sqrt(rx * rx + rz * rz)
     dw = kernel_derivative(dist, h, kernel)
-    if dw == 0.0:
-        return rx, rz, dist, dw, 0.0, 0.0
-    ca = coefficient[a]
-    cb = coefficient[b] if kind[b] == FLUID else ca
-    own = -volume[b] * 2.0 * ca * dist * dw / (dist * dist + eta2)
-    return rx, rz, dist, dw, own * 2.0 * cb / (ca + cb), own
+    own = -vb * 2.0 * ca * dist * dw / (dist * dist + eta2)
+    return dist, dw, own * 2.0 * cb / (ca + cb), own
 
 
 @njit(cache=True)
-def _add(cols, vals, start, pos, col, value):
-    for q in range(start, pos):
-        if cols[q] == col:
-            vals[q] += value
-            return pos
-    cols[pos] = col
-    vals[pos] = value
-    return pos + 1
-
-
-@njit(cache=True, inline="always")
-def _row(a, offsets, indices, x, z, volume, coefficient, kind, free_surface, row_of, weight_sum, wall_constant, source, h,
-         kernel, moment_floor, cols, vals, start):
-    """Row of particle a written at cols/vals[start:], sorted by column; (end, right-hand side)."""
-    eta2 = (0.1 * h) ** 2
-    pos = start
-    cols[pos] = row_of[a]
-    vals[pos] = 1.0 if free_surface[a] else 0.0
-    pos += 1
-    if free_surface[a]:
-        return pos, 0.0
-    rhs_a = -source[a]
-    scale = 0.0
-    # moment_floor >= 0: the Laplacian made exact for a linear pressure (first-moment correction):
-    # k_ab -> k_ab + V_b m_a . L_a grad_a W_ab, m_a = sum_b k_ab r_ab, L_a the renormalisation of the
-    # corrected gradient (its eigenvalues floored at moment_floor). m_a is taken at a's own coefficient: on
-    # a lattice it vanishes then, and across a jump in c the term (grad c) . grad P, which the harmonic
-    # pair coefficients carry, is kept rather than corrected away.
-    mx = mz = 0.0
-    l11 = l12 = l22 = 0.0
-    if moment_floor >= 0.0:
-        m11 = m12 = m22 = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
-            if dw == 0.0:
+def _wall_spread(offsets, indices, x, z, kind, free_surface, weight_sum, h, kernel):
+    """spread[q], aligned with the neighbour list: W(r_sf) of solid s's neighbour f = indices[q] when f is a fluid
+    particle of unknown pressure and s has fluid in reach (weight_sum[s] > 0), else 0. The wall pressure
+    P_s = sum_f W_sf P_f / weight_sum[s] + c_s spreads a row's solid coefficient over these columns; each
+    solid is a neighbour of some fifteen rows, so its weights are evaluated once here, not once a row."""
+    spread = np.zeros(indices.shape[0])
+    for s in range(offsets.shape[0] - 1):
+        if kind[s] == FLUID or weight_sum[s] == 0.0:
+            continue
+        for q in range(offsets[s], offsets[s + 1]):
+            f = indices[q]
+            if kind[f] != FLUID or free_surface[f]:
                 continue
-            mx += own * rx
-            mz += own * rz
-            f = volume[b] * dw / dist
-            m11 -= f * rx * rx
-            m12 -= f * rx * rz
-            m22 -= f * rz * rz
-        l11, l12, l22 = _floored_inverse(m11, m12, m22, moment_floor)
-    # Fluid neighbours first, each appended once; then the solid ones, whose pressure
-    # spreads over fluid columns that may already be in the row, so they are merged.
-    for sweep in range(2):
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            if (kind[b] == FLUID) != (sweep == 0):
-                continue
-            rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
-            if dw == 0.0:
-                continue
-            scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
-            if moment_floor >= 0.0:
-                gx = dw * rx / dist
-                gz = dw * rz / dist
-                coef += volume[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
-            vals[start] += coef
-            if sweep == 0:
-                if not free_surface[b]:
-                    cols[pos] = row_of[b]
-                    vals[pos] = -coef
-                    pos += 1
-                continue
-            if weight_sum[b] == 0.0:
-                continue
-            rhs_a += coef * wall_constant[b]
-            for q in range(offsets[b], offsets[b + 1]):
-                f = indices[q]
-                if kind[f] != FLUID or free_surface[f]:
-                    continue
-                d = math.sqrt((x[b] - x[f]) ** 2 + (z[b] - z[f]) ** 2)
-                wv = kernel_value(d, h, kernel)
-                if wv > 0.0:
-                    pos = _add(cols, vals, start, pos, row_of[f], -coef * wv / weight_sum[b])
-    if vals[start] <= 1e-6 * scale:
-        # Only walls around (a droplet in a corner): the wall pressure follows this particle's
-        # own, so its row has lost its diagonal. It is spray: P = 0, like a surface particle.
-        vals[start] = 1.0
-        pos = start + 1
-        rhs_a = 0.0
-    for q in range(start + 1, pos):  # insertion sort of the row by column
-        c = cols[q]
-        v = vals[q]
-        s = q - 1
-        while s >= start and cols[s] > c:
-            cols[s + 1] = cols[s]
-            vals[s + 1] = vals[s]
-            s -= 1
-        cols[s + 1] = c
-        vals[s + 1] = v
-    return pos, rhs_a
+            d = math.sqrt((x[s] - x[f]) ** 2 + (z[s] - z[f]) ** 2)
+            spread[q] = kernel_value(d, h, kernel)
+    return spread
 
 
 @njit(cache=True)
@@ -202,12 +119,27 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
     row_of[b]: global row of fluid particle b (owned or halo).
     weight_sum[s], wall_constant[s]: of the wall condition of solid particle s
     (P_s = sum_f W_sf P_f / weight_sum[s] + wall_constant[s]); weight_sum 0 means P_s = 0.
+
+    The row is built in place (a helper taking the arrays would pay numba's reference counts once a row):
+    members[q] is the local particle of the row's column q and slot[f] the position of particle f's column
+    (-1 when absent), so a wall's spread merges into the row in O(1); pair values are evaluated once for
+    the moment and the row.
     """
     n_rows = unknown_particles.shape[0]
     itype = index_sample.dtype
+    eta2 = (0.1 * h) ** 2
     bound, longest = _row_bound(offsets, indices, kind, unknown_particles)
-    row_cols = np.empty(longest, np.int64)
-    row_vals = np.empty(longest)
+    cols = np.empty(longest, np.int64)
+    vals = np.empty(longest)
+    members = np.empty(longest, np.int64)
+    slot = np.full(offsets.shape[0] - 1, -1, np.int64)
+    widest = 0
+    for r in range(n_rows):
+        a = unknown_particles[r]
+        widest = max(widest, offsets[a + 1] - offsets[a])
+    pair_dw = np.empty(widest)
+    pair_coef = np.empty(widest)
+    spread = _wall_spread(offsets, indices, x, z, kind, free_surface, weight_sum, h, kernel)
     d_ptr = np.zeros(n_rows + 1, itype)
     o_ptr = np.zeros(n_rows + 1, itype)
     # Both sized for every entry (np.empty: the part left unwritten is address space, mostly never touched).
@@ -220,17 +152,117 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
     d = 0
     o = 0
     for r in range(n_rows):
-        end, rhs[r] = _row(unknown_particles[r], offsets, indices, x, z, volume, coefficient, kind, free_surface, row_of,
-                           weight_sum, wall_constant, source, h, kernel, moment_floor, row_cols, row_vals, 0)
+        a = unknown_particles[r]
+        cols[0] = row_of[a]
+        vals[0] = 1.0
+        end = 1
+        if not free_surface[a]:  # (a surface particle's row is P_a = 0)
+            vals[0] = 0.0
+            members[0] = a
+            slot[a] = 0
+            rhs_a = -source[a]
+            scale = 0.0
+            first = offsets[a]
+            ca = coefficient[a]
+            # The first-moment correction (moment_floor >= 0) makes the Laplacian exact for a linear pressure:
+            # k_ab -> k_ab + V_b m_a . L_a grad_a W_ab, m_a = sum_b k_ab r_ab, L_a the renormalisation of the
+            # corrected gradient (its eigenvalues floored at moment_floor). m_a is taken at a's own coefficient:
+            # on a lattice it vanishes then, and across a jump in c the term (grad c) . grad P, which the
+            # harmonic pair coefficients carry, is kept rather than corrected away.
+            mx = mz = 0.0
+            m11 = m12 = m22 = 0.0
+            for k in range(first, offsets[a + 1]):
+                b = indices[k]
+                rx = x[a] - x[b]
+                rz = z[a] - z[b]
+                dist, dw, coef, own = _pair(rx, rz, volume[b], ca, coefficient[b] if kind[b] == FLUID else ca, h,
+                                            kernel, eta2)
+                pair_dw[k - first] = dw
+                pair_coef[k - first] = coef
+                if dw == 0.0:
+                    continue
+                mx += own * rx
+                mz += own * rz
+                f = volume[b] * dw / dist
+                m11 -= f * rx * rx
+                m12 -= f * rx * rz
+                m22 -= f * rz * rz
+            l11 = l12 = l22 = 0.0
+            if moment_floor >= 0.0:
+                l11, l12, l22 = _floored_inverse(m11, m12, m22, moment_floor)
+            # Fluid neighbours first, each appended once; then the solid ones, whose pressure
+            # spreads over fluid columns that may already be in the row, so they are merged.
+            for sweep in range(2):
+                for k in range(first, offsets[a + 1]):
+                    b = indices[k]
+                    if (kind[b] == FLUID) != (sweep == 0):
+                        continue
+                    dw = pair_dw[k - first]
+                    if dw == 0.0:
+                        continue
+                    coef = pair_coef[k - first]
+                    scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
+                    if moment_floor >= 0.0:
+                        rx = x[a] - x[b]
+                        rz = z[a] - z[b]
+                        dist = math.sqrt(rx * rx + rz * rz)
+                        gx = dw * rx / dist
+                        gz = dw * rz / dist
+                        coef += volume[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
+                    vals[0] += coef
+                    if sweep == 0:
+                        if not free_surface[b]:
+                            cols[end] = row_of[b]
+                            vals[end] = -coef
+                            members[end] = b
+                            slot[b] = end
+                            end += 1
+                        continue
+                    if weight_sum[b] == 0.0:
+                        continue
+                    rhs_a += coef * wall_constant[b]
+                    for q in range(offsets[b], offsets[b + 1]):
+                        wv = spread[q]
+                        if wv > 0.0:
+                            f = indices[q]
+                            value = -coef * wv / weight_sum[b]
+                            at = slot[f]
+                            if at >= 0:
+                                vals[at] += value
+                            else:
+                                cols[end] = row_of[f]
+                                vals[end] = value
+                                members[end] = f
+                                slot[f] = end
+                                end += 1
+            for q in range(end):
+                slot[members[q]] = -1
+            if vals[0] <= 1e-6 * scale:
+                # Only walls around (a droplet in a corner): the wall pressure follows this particle's
+                # own, so its row has lost its diagonal. It is spray: P = 0, like a surface particle.
+                vals[0] = 1.0
+                end = 1
+                rhs_a = 0.0
+            rhs[r] = rhs_a
+            for q in range(1, end):  # insertion sort of the row by column
+                c = cols[q]
+                v = vals[q]
+                s = q - 1
+                while s >= 0 and cols[s] > c:
+                    cols[s + 1] = cols[s]
+                    vals[s + 1] = vals[s]
+                    s -= 1
+                cols[s + 1] = c
+                vals[s + 1] = v
         for q in range(end):  # sorted: columns below first_row, then this rank's, then above
-            c = row_cols[q]
+            c = cols[q]
             if first_row <= c < last_row:
                 d_col[d] = c - first_row
-                d_val[d] = row_vals[q]
+                d_val[d] = vals[q]
                 d += 1
             else:
                 o_col[o] = c
-                o_val[o] = row_vals[q]
+                o_val[o] = vals[q]
                 o += 1
         d_ptr[r + 1] = d
         o_ptr[r + 1] = o
@@ -262,7 +294,9 @@ def coefficient_jump_flux(offsets, indices, x, z, u, w, volume, coefficient, kin
             b = indices[k]
             if kind[b] != FLUID or coefficient[b] == coefficient[a]:
                 continue
-            rx, rz, dist, dw, coef, own = _pair(x, z, volume, coefficient, kind, a, b, h, kernel, eta2)
+            rx = x[a] - x[b]
+            rz = z[a] - z[b]
+            dist, dw, coef, own = _pair(rx, rz, volume[b], coefficient[a], coefficient[b], h, kernel, eta2)
             if dw == 0.0:
                 continue
             total += (coef - own) * (0.5 * (u[a] + u[b]) * rx + 0.5 * (w[a] + w[b]) * rz)
