@@ -23,6 +23,14 @@ WET_FRACTION of a full support reads NaN (dry, or out of the fluid's reach).
 
 Crest tracker: eta on a line of points dx apart along [x_min, x_max] with the column
 method; records max eta and its x at every sample, and the envelope max_t eta(x).
+
+Case clock (`[instruments.clock]`): the column elevation at x = crest_at is sampled with the series; the
+crest's passage is the time of its largest value (a parabola through the three samples around it), and
+profile times are then on the case clock. Such profiles are sampled with every series sample and read at
+the requested times by linear interpolation between the two samples around them, once the crest has
+passed (before that, `records()` lists none).
+
+Windows: the particles inside a box, gathered from every rank, every window interval.
 """
 from __future__ import annotations
 
@@ -36,6 +44,17 @@ from .scene import Scene
 
 WET_FRACTION = 0.2  # a full support sums to 1; at a flat free surface about 0.5, at a fluid corner 0.25
 NEAREST_COUNT = 3  # surface particles averaged by the paper's gauge
+WINDOW_FIELDS = ("x", "z", "u", "w", "p", "kind", "zone")
+
+
+def _parabola_peak(t: np.ndarray, y: np.ndarray) -> float:
+    """The time of the vertex of the parabola through three samples (the middle one the largest)."""
+    (t0, t1, t2), (y0, y1, y2) = t, y
+    d1, d2 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
+    curvature = (d2 - d1) / (t2 - t0)
+    if curvature >= 0:
+        return float(t1)
+    return float(0.5 * (t0 + t1) - d1 / (2 * curvature))
 
 
 def water_depth(xs: np.ndarray, p: Particles, n: int, dx: float, decomposition) -> np.ndarray:
@@ -77,8 +96,17 @@ class InstrumentSet:
             self.crest_x = self.spec.crest.x_min + scene.dx * np.arange(count)
             self.envelope = np.full(count, -np.inf)
         self._next_time = 0.0
+        self.clock = self.spec.clock
+        self.clock_series: list[float] = []  # eta at clock.crest_at, with the series
+        self.profile_series: dict[str, list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]] = {
+            pf.name: [] for pf in self.spec.profiles}  # with a clock: (time, u, w, fluid weight) at every sample
+        self.window_frames: dict[str, list[dict[str, np.ndarray | float]]] = {wd.name: [] for wd in self.spec.windows}
+        self._next_window = {wd.name: wd.t_min for wd in self.spec.windows}
         column = [g.x for g in self.spec.gauges if g.method == "column"]
-        self._still_column = self._still_columns(np.array(column + list(self.crest_x)))
+        self._still_column = self._still_columns(np.array(column + list(self.crest_x) + self._clock_x()))
+
+    def _clock_x(self) -> list[float]:
+        return [] if self.clock is None else [self.clock.crest_at]
 
     def _still_columns(self, xs: np.ndarray) -> np.ndarray:
         """The still-water column the column method measures eta from, at xs: with a water level, the kernel
@@ -95,7 +123,7 @@ class InstrumentSet:
         return still
 
     STATE = ("times", "gauge_series", "probe_series", "profile_records", "_next_profile", "crest_series", "envelope",
-             "_next_time")
+             "_next_time", "clock_series", "profile_series", "window_frames", "_next_window")
 
     def state(self) -> dict:
         """The readings so far and what is due next (`checkpoint.py`)."""
@@ -115,24 +143,33 @@ class InstrumentSet:
         if not self.active:
             return False
         due = force or time >= self._next_time - 1e-12
-        profiles_due = [pf for pf in self.spec.profiles
-                        if self._next_profile[pf.name] < len(pf.times)
-                        and time >= pf.times[self._next_profile[pf.name]] - 1e-12]
-        if not (due or profiles_due):
+        profiles_due = [] if self.clock is not None else [
+            pf for pf in self.spec.profiles
+            if self._next_profile[pf.name] < len(pf.times) and time >= pf.times[self._next_profile[pf.name]] - 1e-12]
+        windows_due = [wd for wd in self.spec.windows if time >= self._next_window[wd.name] - 1e-12
+                       and (wd.t_max is None or time <= wd.t_max + 1e-12)]
+        if not (due or profiles_due or windows_due):
             return False
         if due:
             self._sample_series(time, p, n)
             interval = self.spec.interval
             self._next_time = (np.floor(time / interval + 1e-9) + 1) * interval if interval > 0 else time
+            if self.clock is not None and self.spec.profiles:
+                self._sample_profile_series(time, p, n)
         for pf in profiles_due:
             self._sample_profile(pf, time, p, n)
+        for wd in windows_due:
+            self._sample_window(wd, time, p, n)
         return True
 
     def _sample_series(self, time: float, p: Particles, n: int) -> None:
         self.times.append(time)
         column = [g for g in self.spec.gauges if g.method == "column"]
-        xs = np.array([g.x for g in column] + list(self.crest_x))
+        xs = np.array([g.x for g in column] + list(self.crest_x) + self._clock_x())
         depth = self._column(xs, p, n) - self._still_column
+        if self.clock is not None:
+            self.clock_series.append(float(depth[-1]))
+            depth = depth[:-1]
         for g, eta in zip(column, depth[:len(column)]):
             self.gauge_series[g.name].append(float(eta))
         for g in self.spec.gauges:
@@ -151,9 +188,68 @@ class InstrumentSet:
             for pr, value in zip(self.spec.probes, pressure):
                 self.probe_series[pr.name].append((float(value), float(value - rho0 * g * (self.level - pr.z))))
 
+    def _profile_values(self, pf, p: Particles, n: int):
+        z = self._profile_points[pf.name]
+        return self._interpolate(np.full(z.size, pf.x), z, p, n, [p.u, p.w], over_fluid=True)
+
+    def _sample_profile_series(self, time: float, p: Particles, n: int) -> None:
+        """Every profile at once (one pass over the particles): (time, u, w, fluid weight) each."""
+        specs = self.spec.profiles
+        z = np.concatenate([self._profile_points[pf.name] for pf in specs])
+        x = np.concatenate([np.full(self._profile_points[pf.name].size, pf.x) for pf in specs])
+        (u, w), weight = self._interpolate(x, z, p, n, [p.u, p.w], over_fluid=True)
+        start = 0
+        for pf in specs:
+            end = start + self._profile_points[pf.name].size
+            self.profile_series[pf.name].append((time, u[start:end], w[start:end], weight[start:end]))
+            start = end
+
+    def _sample_window(self, wd, time: float, p: Particles, n: int) -> None:
+        x, z = p.x[:n], p.z[:n]
+        inside = np.flatnonzero((x >= wd.x_min) & (x <= wd.x_max) & (z >= wd.z_min) & (z <= wd.z_max))
+        mine = {key: np.asarray(getattr(p, key)[inside]) for key in WINDOW_FIELDS}
+        pieces = self.decomposition.allgather(mine)
+        frame = {key: np.concatenate([piece[key] for piece in pieces]) for key in WINDOW_FIELDS}
+        frame["time"] = time
+        self.window_frames[wd.name].append(frame)
+        self._next_window[wd.name] = wd.t_min + wd.interval * (np.floor((time - wd.t_min) / wd.interval + 1e-9) + 1)
+
+    def crest_passage(self) -> float | None:
+        """The time the crest passed clock.crest_at (None before it has: the largest elevation so far must lie
+        before the last sample); a parabola through the samples around the largest one."""
+        eta = np.asarray(self.clock_series)
+        if self.clock is None or eta.size < 3:
+            return None
+        k = int(np.argmax(eta))
+        if k == 0 or k >= eta.size - 1:
+            return None
+        t = np.asarray(self.times)
+        return _parabola_peak(t[k - 1:k + 2], eta[k - 1:k + 2])
+
+    def _clock_profiles(self) -> dict[str, list[dict[str, np.ndarray | float]]]:
+        """Profiles at their case-clock times, from the continuous record (empty until the crest passed)."""
+        event = self.crest_passage()
+        out = {pf.name: [] for pf in self.spec.profiles}
+        if event is None:
+            return out
+        for pf in self.spec.profiles:
+            series = self.profile_series[pf.name]
+            times = np.array([s[0] for s in series])
+            for requested in pf.times:
+                at = event + requested - self.clock.time
+                k = int(np.searchsorted(times, at))
+                if k == 0 or k >= times.size:
+                    continue  # outside the record
+                (t0, u0, w0, f0), (t1, u1, w1, f1) = series[k - 1], series[k]
+                s = (at - t0) / (t1 - t0)
+                out[pf.name].append({"requested_time": requested, "time": at, "z": self._profile_points[pf.name].copy(),
+                                     "u": (1 - s) * u0 + s * u1, "w": (1 - s) * w0 + s * w1,
+                                     "fluid_weight": (1 - s) * f0 + s * f1})
+        return out
+
     def _sample_profile(self, pf, time: float, p: Particles, n: int) -> None:
         z = self._profile_points[pf.name]
-        (u, w), weight = self._interpolate(np.full(z.size, pf.x), z, p, n, [p.u, p.w], over_fluid=True)
+        (u, w), weight = self._profile_values(pf, p, n)
         requested = pf.times[self._next_profile[pf.name]]
         self.profile_records[pf.name].append({"requested_time": requested, "time": time, "z": z.copy(),
                                               "u": u, "w": w, "fluid_weight": weight})
@@ -205,7 +301,11 @@ class InstrumentSet:
         out = {"time": np.array(self.times),
                "gauges": {name: np.array(v) for name, v in self.gauge_series.items()},
                "probes": {name: np.array(v).reshape(-1, 2) for name, v in self.probe_series.items()},
-               "profiles": self.profile_records}
+               "profiles": self._clock_profiles() if self.clock is not None else self.profile_records,
+               "windows": self.window_frames}
+        if self.clock is not None:
+            out["clock"] = {"crest_at": self.clock.crest_at, "time": self.clock.time, "crest_passage": self.crest_passage(),
+                            "eta": np.array(self.clock_series)}
         if self.crest_x.size:
             series = np.array(self.crest_series).reshape(-1, 2)
             out["crest"] = {"eta_max": series[:, 0], "x_of_max": series[:, 1], "x": self.crest_x,

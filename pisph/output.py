@@ -11,8 +11,9 @@
 - instruments (when the scene has any), rewritten at every snapshot and at the end:
   `gauges.csv` (eta [m] per gauge), `probes.csv` (p and p - p_hydrostatic [Pa] per probe),
   `crest.csv` (max eta and its x), `crest_envelope.csv` (max over time of eta(x)),
-  `profiles.csv` (u, w [m/s] along z per profile and time), and the same arrays in
-  `particles.h5` under `/instruments`.
+  `profiles.csv` (u, w [m/s] along z per profile and time; with a case clock `requested_time` is on
+  it), and the same arrays in `particles.h5` under `/instruments`, with the windows' particles
+  (`/instruments/windows/NAME/NNNN`) and the case clock (`/instruments/clock`).
 - `summary.json`: totals at the end (or at the failure, with its message).
 - `run_info.json`: command, scene, versions, rank count, PETSc options.
 """
@@ -210,6 +211,20 @@ class OutputWriter:
                 sub.attrs["time"], sub.attrs["requested_time"] = rec["time"], rec["requested_time"]
                 for key in ("z", "u", "w", "fluid_weight"):
                     sub.create_dataset(key, data=rec[key])
+        for name, frames in records.get("windows", {}).items():
+            for k, frame in enumerate(frames):
+                sub = group.create_group(f"windows/{name}/{k:04d}")
+                sub.attrs["time"] = frame["time"]
+                for key, values in frame.items():
+                    if key != "time":
+                        sub.create_dataset(key, data=values)
+        clock = records.get("clock")
+        if clock is not None:
+            sub = group.create_group("clock")
+            sub.create_dataset("eta", data=clock["eta"])
+            for key in ("crest_at", "time"):
+                sub.attrs[key] = clock[key]
+            sub.attrs["crest_passage"] = np.nan if clock["crest_passage"] is None else clock["crest_passage"]
         self._h5.flush()
 
     def _table(self, filename: str, header: list[str], columns: list[np.ndarray]) -> None:

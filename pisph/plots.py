@@ -3,7 +3,8 @@
 - `gauges.png`: eta(t) at every gauge;
 - `crest.png`: the crest envelope max_t eta(x) along the flume, over the wave amplitude A,
   against distance in still-water depths (1 = the crest height the wave maker asked for);
-- `probes.png`: dynamic pressure at every probe.
+- `probes.png`: dynamic pressure at every probe;
+- velocity profiles and pictures of the windows (`flow_plots.py`).
 
 Also `python -m pisph plot DIR` for a finished run.
 """
@@ -71,6 +72,8 @@ def plot_run(directory: str | Path) -> list[Path]:
         series = {name[: -len(suffix)]: values for name, values in probes.items() if name.endswith(suffix)}
         written.append(_time_series(plt, probes["time"], series, "p - rho0 g (d - z) [Pa]",
                                     "dynamic pressure at the probes", directory / "probes.png"))
+    from .flow_plots import plot_flow
+    written.extend(plot_flow(directory, plt))
     return written
 
 

@@ -46,6 +46,11 @@ def _positive(value: float, key: str) -> None:
         raise SceneError(f"{key}: must be a positive number, got {value!r}")
 
 
+def _finite(value: float, key: str) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise SceneError(f"{key}: must be a finite number, got {value!r}")
+
+
 def _in_range(value: float, low: float, high: float, key: str, *, open_low: bool = False) -> None:
     ok = (low < value if open_low else low <= value) and value <= high
     if not (math.isfinite(value) and ok):
@@ -288,6 +293,58 @@ class Crest:
 
 
 @dataclass(frozen=True)
+class Clock:
+    """The case clock, on which profile times are given: it reads `time` when the crest (the largest column
+    elevation over the run at x = crest_at) passes x = crest_at, as measured in the run. A laboratory's
+    clock has an origin of its own; this ties it to an event of the wave instead of to the piston's start."""
+
+    crest_at: float
+    time: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite(self.crest_at, "instruments.clock.crest_at")
+        _finite(self.time, "instruments.clock.time")
+
+
+@dataclass(frozen=True)
+class Window:
+    """A close-up: the particles inside the box (position, velocity, pressure, kind) recorded every `interval`
+    of simulated time from t_min to t_max (None: the end), for pictures of the flow around a structure."""
+
+    name: str
+    x_min: float
+    x_max: float
+    z_min: float
+    z_max: float
+    interval: float = 0.05
+    t_min: float = 0.0
+    t_max: float | None = None
+
+    def __post_init__(self) -> None:
+        _name(self.name, "window")
+        _positive(self.interval, f"window {self.name}: interval")
+        if not (self.x_min < self.x_max and self.z_min < self.z_max):
+            raise SceneError(f"window {self.name}: the box x[{self.x_min}, {self.x_max}] z[{self.z_min}, {self.z_max}] "
+                             f"is empty")
+        if self.t_max is not None and not self.t_max > self.t_min:
+            raise SceneError(f"window {self.name}: t_max ({self.t_max}) must be after t_min ({self.t_min})")
+
+
+@dataclass(frozen=True)
+class Transmission:
+    """Transmission and reflection by a structure at x = `structure_x` (`wave_coefficients.py`): the incident
+    and the reflected wave are told apart in time at the upstream gauge `incident`; the transmitted wave is
+    read at the downstream gauge `transmitted`."""
+
+    incident: str
+    transmitted: str
+    structure_x: float
+
+    def __post_init__(self) -> None:
+        _finite(self.structure_x, "instruments.transmission.structure_x")
+
+
+@dataclass(frozen=True)
 class Instruments:
     """What is measured, every `interval` seconds of simulated time (0: every step)."""
 
@@ -296,18 +353,27 @@ class Instruments:
     probes: tuple[Probe, ...] = ()
     profiles: tuple[Profile, ...] = ()
     crest: Crest | None = None
+    clock: Clock | None = None
+    windows: tuple[Window, ...] = ()
+    transmission: Transmission | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.interval) and self.interval >= 0):
             raise SceneError(f"instruments.interval: must be >= 0, got {self.interval!r}")
-        names = [i.name for i in (*self.gauges, *self.probes, *self.profiles)]
+        names = [i.name for i in (*self.gauges, *self.probes, *self.profiles, *self.windows)]
         repeated = sorted({n for n in names if names.count(n) > 1})
         if repeated:
             raise SceneError(f"instruments: names must be unique, repeated: {', '.join(repeated)}")
+        if self.transmission is not None:
+            gauges = {g.name for g in self.gauges}
+            for key in ("incident", "transmitted"):
+                name = getattr(self.transmission, key)
+                if name not in gauges:
+                    raise SceneError(f"instruments.transmission.{key}: no gauge named {name!r}")
 
     @property
     def empty(self) -> bool:
-        return not (self.gauges or self.probes or self.profiles or self.crest)
+        return not (self.gauges or self.probes or self.profiles or self.crest or self.windows)
 
 
 def _name(value: str, what: str) -> None:
@@ -462,6 +528,19 @@ class Scene:
             if not (x0 <= pf.x <= x1 and z0 <= pf.z_min < z_max <= z1):
                 raise SceneError(f"profile {pf.name}: the line x = {pf.x}, z in [{pf.z_min}, {z_max}] is not inside "
                                  f"the tank {box}")
+        if ins.clock is not None and not x0 <= ins.clock.crest_at <= x1:
+            raise SceneError(f"instruments.clock.crest_at: x = {ins.clock.crest_at} lies outside the tank [{x0}, {x1}]")
+        for wd in ins.windows:
+            if not self._inside_tank(wd.x_min, wd.x_max, wd.z_min, wd.z_max):
+                raise SceneError(f"window {wd.name}: the box x[{wd.x_min}, {wd.x_max}] z[{wd.z_min}, {wd.z_max}] lies "
+                                 f"outside the tank {box}")
+        if ins.transmission is not None:
+            gauge = {g.name: g.x for g in ins.gauges}
+            t = ins.transmission
+            if not gauge[t.incident] < t.structure_x < gauge[t.transmitted]:
+                raise SceneError(f"instruments.transmission: the structure (x = {t.structure_x}) must lie between the "
+                                 f"incident gauge (x = {gauge[t.incident]}) and the transmitted one "
+                                 f"(x = {gauge[t.transmitted]})")
         if ins.crest is not None:
             x_max = x1 if ins.crest.x_max < 0 else ins.crest.x_max
             if not x0 <= ins.crest.x_min < x_max <= x1:

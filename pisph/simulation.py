@@ -30,6 +30,7 @@ from .projection import Projection
 from .scene import Scene
 from .shifting import shift_particles
 from .timestep import choose_dt
+from .wave_coefficients import scene_coefficients
 
 log = logging.getLogger(__name__)
 
@@ -264,7 +265,17 @@ class Simulation:
             "initial_potential_energy": self._initial["potential_energy"],
             "failure": self._failure,
             "stage_seconds": dict(self.timers.seconds),
+            **self._wave_summary(),
         }
+
+    def _wave_summary(self) -> dict[str, Any]:
+        """The case clock's crest passage and the structure's coefficients, for scenes that ask for them."""
+        spec, out = self.scene.instruments, {}
+        if spec.clock is not None:
+            out["crest_passage"] = self.instruments.crest_passage()
+        if spec.transmission is not None:
+            out["transmission"] = scene_coefficients(self.scene, self.instruments.records())
+        return out
 
     def close(self) -> None:
         self.projection.destroy()

@@ -27,6 +27,15 @@ WATER = 'water_level = 0.3\n' + TANK
 
 # (arguments, or a function of tmp_path giving them; text the one line must hold; exit code)
 CASES = [
+    (("case", "breakwater", "instruments.transmission.incident=WG9"),
+     "instruments.transmission.incident: no gauge named 'WG9'", 2),
+    (("case", "breakwater", "instruments.transmission.structure_x=2.5"),
+     "instruments.transmission: the structure (x = 2.5) must lie between", 2),
+    (("case", "breakwater", "instruments.clock.crest_at=9"), "instruments.clock.crest_at: x = 9", 2),
+    (lambda t: ("run", _scene_file(t, WATER + "[[instruments.windows]]\nname = 'w'\nx_min = 0.5\nx_max = 0.4\n"
+                                           "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 0.4]", 2),
+    (lambda t: ("run", _scene_file(t, WATER + "[[instruments.windows]]\nname = 'w'\nx_min = 0.5\nx_max = 1.4\n"
+                                           "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 1.4]", 2),
     (("case", "dam_break", "dx=-1"), "dx: must be a positive number", 2),
     (("case", "dam_break", "tank.width=2"), "tank.width: unknown key", 2),
     (("case", "no_such_case"), "unknown case 'no_such_case'", 2),

@@ -1,0 +1,78 @@
+"""Transmission and reflection of a solitary wave by a structure, from two gauge records.
+
+The incident gauge (upstream, at x_i) sees the incident crest at t_i and, later, what the structure (at
+x_s) sends back; the two are told apart in time. With c = sqrt(g (d + H_i)) the solitary wave's celerity
+(Rayleigh) at the measured incident height H_i:
+
+- incident window: t < t_i + (x_s - x_i) / c (the reflection cannot be back before);
+- reflected window: from there to t_i + 2 (x_s - x_i) / c + (x_i - x_p) / c, x_p the piston: halfway to
+  the time the reflection, sent back again by the piston, would return;
+- transmitted window at the downstream gauge (x_t): t < t_t + (x_e - x_t) / c, x_e the downstream end
+  (before anything the end sends back returns).
+
+Height coefficients K_r = max eta (reflected) / H_i and K_t = max eta (transmitted) / H_i; energy
+coefficients from E = int eta^2 dt over each window (a solitary wave's energy flux goes as eta^2 in the
+long-wave limit): K_r,E = sqrt(E_r / E_i), K_t,E = sqrt(E_t / E_i), and the share of the incident
+energy the structure dissipates, 1 - K_r,E^2 - K_t,E^2.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _energy(t: np.ndarray, eta: np.ndarray, mask: np.ndarray) -> float:
+    return float(np.trapz(np.where(mask, eta, 0.0) ** 2, t))
+
+
+def coefficients(t: np.ndarray, eta_incident: np.ndarray, eta_transmitted: np.ndarray, x_incident: float,
+                 x_transmitted: float, x_structure: float, x_piston: float, x_end: float, depth: float,
+                 gravity: float) -> dict[str, float | None]:
+    """The coefficients of the module docstring; None where a window is not (yet) in the record."""
+    t = np.asarray(t, float)
+    eta_i = np.asarray(eta_incident, float)
+    eta_t = np.asarray(eta_transmitted, float)
+    k_i = int(np.argmax(eta_i))
+    height = float(eta_i[k_i])
+    out: dict[str, float | None] = {"incident_height": height, "incident_crest_time": float(t[k_i]),
+                                    "reflection": None, "transmission": None, "reflection_energy": None,
+                                    "transmission_energy": None, "dissipated_energy": None}
+    if not height > 0:
+        return out
+    c = math.sqrt(gravity * (depth + height))
+    out["celerity"] = c
+    split = t[k_i] + (x_structure - x_incident) / c
+    incident = t < split
+    # the incident crest must be the largest sample before the split: a reflection larger than the
+    # incident wave would have been taken for it
+    k_i = int(np.argmax(np.where(incident, eta_i, -np.inf)))
+    height, out["incident_height"], out["incident_crest_time"] = float(eta_i[k_i]), float(eta_i[k_i]), float(t[k_i])
+    energy_i = _energy(t, eta_i, incident)
+    reflected_end = t[k_i] + 2 * (x_structure - x_incident) / c + (x_incident - x_piston) / c
+    if t[-1] >= reflected_end:
+        reflected = (t >= split) & (t < reflected_end)
+        out["reflection"] = float(eta_i[reflected].max()) / height
+        out["reflection_energy"] = math.sqrt(_energy(t, eta_i, reflected) / energy_i)
+    k_t = int(np.argmax(eta_t))
+    transmitted_end = t[k_t] + (x_end - x_transmitted) / c
+    if k_t < t.size - 1 and t[-1] >= transmitted_end:
+        transmitted = t < transmitted_end
+        out["transmission"] = float(eta_t[transmitted].max()) / height
+        out["transmission_crest_time"] = float(t[k_t])
+        out["transmission_energy"] = math.sqrt(_energy(t, eta_t, transmitted) / energy_i)
+    if out["reflection_energy"] is not None and out["transmission_energy"] is not None:
+        out["dissipated_energy"] = 1.0 - out["reflection_energy"] ** 2 - out["transmission_energy"] ** 2
+    return out
+
+
+def scene_coefficients(scene, records: dict) -> dict[str, float | None] | None:
+    """`coefficients` for a scene with `[instruments.transmission]`, from `InstrumentSet.records()`."""
+    spec = scene.instruments.transmission
+    if spec is None or records["time"].size < 3:
+        return None
+    gauges = {g.name: g.x for g in scene.instruments.gauges}
+    tank = scene.tank
+    return coefficients(records["time"], records["gauges"][spec.incident], records["gauges"][spec.transmitted],
+                        gauges[spec.incident], gauges[spec.transmitted], spec.structure_x, tank.x_min, tank.x_max,
+                        scene.still_water_depth, scene.physics.gravity)

@@ -1,0 +1,108 @@
+"""Reference case II (METHOD section 6): a solitary wave over a submerged porous breakwater; the case clock,
+the transmission and reflection coefficients, the profiles and windows."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+import pisph
+from pisph.instruments import _parabola_peak
+from pisph.studies import _csv
+from pisph.wave_coefficients import coefficients
+from test_parallel import _mpirun
+
+G, D = 9.81, 0.106
+A = 0.0477  # the case's amplitude (A/d = 0.45)
+
+
+def _solitary(t, height, t_crest):
+    c = math.sqrt(G * (D + height))
+    k = math.sqrt(3 * height / (4 * D ** 3))
+    return height / np.cosh(k * c * (t - t_crest)) ** 2
+
+
+def test_coefficients_of_a_synthetic_record():
+    # an incident wave, its reflection back at the incident gauge after the round trip to the structure, a
+    # transmitted wave downstream; the reflection and transmission are the same shape scaled (0.2 and 0.6),
+    # so height and energy coefficients must both come back to round-off and the tails the windows cut off
+    # (sech^2 at > 2 wave lengths: < 1e-3)
+    t = np.arange(0.0, 12.0, 0.005)
+    height, t_i = 0.045, 2.5
+    c = math.sqrt(G * (D + height))
+    x_i, x_s, x_t = -1.8, 0.0, 1.8
+    eta_i = _solitary(t, height, t_i) + 0.2 * _solitary(t, height, t_i + 2 * (x_s - x_i) / c)
+    eta_t = 0.6 * _solitary(t, height, t_i + (x_t - x_i) / c)
+    out = coefficients(t, eta_i, eta_t, x_i, x_t, x_s, -4.0, 4.0, D, G)
+    assert out["incident_height"] == pytest.approx(height, rel=1e-3)
+    assert out["reflection"] == pytest.approx(0.2, abs=2e-3)
+    assert out["transmission"] == pytest.approx(0.6, abs=2e-3)
+    assert out["reflection_energy"] == pytest.approx(0.2, abs=2e-3)
+    assert out["transmission_energy"] == pytest.approx(0.6, abs=2e-3)
+    assert out["dissipated_energy"] == pytest.approx(1 - 0.04 - 0.36, abs=3e-3)
+    # a record that ends before the reflection is back gives no reflection coefficient, not a wrong one
+    short = t < t_i + 2.0
+    out = coefficients(t[short], eta_i[short], eta_t[short], x_i, x_t, x_s, -4.0, 4.0, D, G)
+    assert out["reflection"] is None and out["transmission"] is None
+
+
+def test_crest_passage_between_samples():
+    # the crest time from three samples 0.01 s apart: the parabola's vertex is within 1 ms of the true crest
+    # (a sech^2 crest is a parabola to 4th order over +-0.01 s); the largest sample alone is up to 5 ms off
+    t = np.arange(0.0, 1.0, 0.01)
+    eta = _solitary(t, A, 0.4537)
+    k = int(np.argmax(eta))
+    assert abs(_parabola_peak(t[k - 1:k + 2], eta[k - 1:k + 2]) - 0.4537) < 1e-3
+
+
+def test_coarse_breakwater_reads_its_clock_profiles_and_window(tmp_path):
+    # the case at dx = 0.02 m (5 particles over the depth) up to just after the crest crossed the block:
+    # the clock's crest passage, the profiles at their case-clock times and the window's frames
+    scene = pisph.load_case("breakwater", dx=0.02, t_end=4.7)
+    sim = pisph.Simulation(scene, output_dir=tmp_path)
+    summary = sim.run()
+    records = sim.instruments.records()
+    passage = summary["crest_passage"]
+    wg1 = records["gauges"]["WG1"]
+    t_wg1 = records["time"][np.argmax(wg1)]
+    # the crest travels the 1.8 m from WG1 at the solitary wave's speed sqrt(g (d + H)): within 6 % (at 5
+    # particles over the depth the wave runs 5 % slow; at dx = 0.01 m 1 %)
+    speed = 1.8 / (passage - t_wg1)
+    assert speed == pytest.approx(math.sqrt(G * (D + wg1.max())), rel=0.06)
+    profiles = records["profiles"]
+    first = profiles["x0cm"][0]
+    assert first["requested_time"] == 1.45 and first["time"] == pytest.approx(passage, abs=1e-12)
+    # under the crest at the weather face the water moves on, at most at the long-wave speed c H / (d + H)
+    wet = np.isfinite(first["u"])
+    assert 0 < np.nanmean(first["u"][wet]) < math.sqrt(G * (D + A)) * A / (D + A)
+    # every requested time not after the end of the run is there, in order
+    for pf in scene.instruments.profiles:
+        due = [t for t in pf.times if passage + t - 1.45 < scene.t_end]
+        assert [rec["requested_time"] for rec in profiles[pf.name]] == due
+    frames = records["windows"]["block"]
+    assert len(frames) == pytest.approx((4.7 - 3.5) / 0.025 + 1, abs=1)
+    assert all(np.all((f["x"] >= -0.15) & (f["x"] <= 0.35)) for f in frames)
+    sim.close()
+    from pisph.plots import plot_run
+    names = {p.name for p in plot_run(tmp_path)}
+    assert {"profiles_u.png", "profiles_w.png", "window_block_t1.45.png"} <= names
+
+
+@pytest.mark.slow
+def test_breakwater_at_dx_001_on_two_ranks(tmp_path):
+    # the issue's check: the full 8 s at dx = 0.01 m on 2 ranks
+    result = _mpirun(2, "-m", "pisph", "case", "breakwater", "dx=0.01", "--out", tmp_path, timeout=3000)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    info = json.loads((tmp_path / "run_info.json").read_text())
+    assert summary["failure"] is None and summary["time"] == pytest.approx(8.0)
+    assert summary["n_particles"] == info["n_particles"]  # no particle lost
+    gauges = _csv(tmp_path / "gauges.csv")
+    # the crest at WG1 within 5 % of A (d/10 loses about 3 % over the 2.2 m from the piston)
+    assert gauges["WG1"].max() == pytest.approx(A, rel=0.05)
+    assert gauges["WG2"].max() < gauges["WG1"].max()
+    # volume to 0.5 % (what the absorbing wall lets out is counted by the tank's moving end)
+    assert abs(summary["volume_final"] / summary["volume_initial"] - 1) < 0.005
+    k = summary["transmission"]
+    assert 0 < k["transmission"] < 1 and 0 < k["reflection"] < k["transmission"]
+    assert 0 < k["dissipated_energy"] < 1
