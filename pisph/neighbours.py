@@ -48,36 +48,43 @@ def _bin(x, z, radius):
 
 @njit(cache=True)
 def _search(x, z, radius):
+    """One pass over the particles: the candidates of a are the three columns of cells around its own, each
+    three cells high and contiguous in the binned order (cell = i nz + j), read from copies of x and z in that
+    order; the list is written into a buffer sized for every candidate, then cut to length."""
     n = x.shape[0]
     cell, start, order, nx, nz = _bin(x, z, radius)
+    xs = x[order]
+    zs = z[order]
     r2 = radius * radius
-    counts = np.zeros(n + 1, dtype=np.int64)
-    # Two passes over the same cells: count, then fill, so storage is exact.
-    for sweep in range(2):
-        if sweep == 1:
-            for a in range(n):
-                counts[a + 1] += counts[a]
-            indices = np.empty(counts[n], dtype=np.int32)
-            cursor = counts[:-1].copy()
-        for a in range(n):
-            ia = cell[a] // nz
-            ja = cell[a] - ia * nz
-            for i in range(max(ia - 1, 0), min(ia + 2, nx)):
-                for j in range(max(ja - 1, 0), min(ja + 2, nz)):
-                    c = i * nz + j
-                    for k in range(start[c], start[c + 1]):
-                        b = order[k]
-                        if b == a:
-                            continue
-                        dx = x[a] - x[b]
-                        dz = z[a] - z[b]
-                        if dx * dx + dz * dz < r2:
-                            if sweep == 0:
-                                counts[a + 1] += 1
-                            else:
-                                indices[cursor[a]] = b
-                                cursor[a] += 1
-    return counts, indices
+    bound = 0
+    for a in range(n):
+        ia = cell[a] // nz
+        ja = cell[a] - ia * nz
+        j0 = max(ja - 1, 0)
+        j1 = min(ja + 2, nz)
+        for i in range(max(ia - 1, 0), min(ia + 2, nx)):
+            bound += start[i * nz + j1] - start[i * nz + j0]
+    buffer = np.empty(bound, dtype=np.int32)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    cursor = 0
+    for a in range(n):
+        ia = cell[a] // nz
+        ja = cell[a] - ia * nz
+        j0 = max(ja - 1, 0)
+        j1 = min(ja + 2, nz)
+        xa = x[a]
+        za = z[a]
+        for i in range(max(ia - 1, 0), min(ia + 2, nx)):
+            for k in range(start[i * nz + j0], start[i * nz + j1]):
+                dx = xa - xs[k]
+                dz = za - zs[k]
+                if dx * dx + dz * dz < r2:
+                    b = order[k]
+                    if b != a:
+                        buffer[cursor] = b
+                        cursor += 1
+        offsets[a + 1] = cursor
+    return offsets, buffer[:cursor].copy()
 
 
 def build_neighbour_list(x: np.ndarray, z: np.ndarray, radius: float) -> NeighbourList:
