@@ -11,6 +11,13 @@ and JSON) and plots in DIR.
   Peregrine (1980), the pressure pairs P1-P6.
 - `porous_dam_breaks`: the two laboratory dam breaks through a rock dam, their free surface against
   the laboratory profiles (`surface_profiles.py`).
+- `porous_bed-convergence`: Case I at dx = 0.08, 0.04 and 0.02 m against the theory, with the differences
+  between successive resolutions and the observed order.
+- `breakwater-convergence`, `breakwater-interface`: Case II (`breakwater_study.py`).
+- `tradeoff`: the speed-accuracy trade of both cases (`tradeoff.py`); its runs may fail (a failure is a
+  measurement there) and the study goes on.
+
+`--report` writes the report from the runs that are done (a study stopped part way) and runs nothing.
 """
 from __future__ import annotations
 
@@ -46,6 +53,7 @@ class Run:
 class Study:
     runs: tuple[Run, ...]
     report: Callable[[Path, tuple[Run, ...]], list[Path]]
+    failures_recorded: bool = False  # a failed run is a result (the trade-off), not the end of the study
 
 
 def _finished(directory: Path) -> bool:
@@ -54,10 +62,12 @@ def _finished(directory: Path) -> bool:
         return False
     summary = json.loads(path.read_text())
     info = json.loads((directory / "run_info.json").read_text())
-    return summary.get("failure") is None and summary["time"] >= info["scene"]["t_end"] - 1e-9
+    if summary.get("failure") is not None:
+        return bool(summary.get("failure_recorded"))
+    return summary["time"] >= info["scene"]["t_end"] - 1e-9
 
 
-def run_study(name: str, out: Path, comm=None) -> list[Path]:
+def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> list[Path]:
     """Run the study's runs that are not done yet, then (rank 0) write its report; the files written."""
     from mpi4py import MPI
 
@@ -67,6 +77,9 @@ def run_study(name: str, out: Path, comm=None) -> list[Path]:
     if name not in STUDIES:
         raise SceneError(f"unknown study {name!r}; known studies: {', '.join(sorted(STUDIES))}")
     study = STUDIES[name]
+    if report_only:
+        done = tuple(run for run in study.runs if _finished(out / run.label))
+        return study.report(out, done) if comm.rank == 0 and done else []
     for run in study.runs:
         directory = out / run.label
         if comm.bcast(_finished(directory) if comm.rank == 0 else None, root=0):
@@ -82,7 +95,12 @@ def run_study(name: str, out: Path, comm=None) -> list[Path]:
         finally:
             progress.close()
         sim.close()
-        if summary["failure"]:
+        if summary["failure"] and study.failures_recorded:
+            if comm.rank == 0:  # the run's end is part of the measurement: not run again on resuming
+                summary["failure_recorded"] = True
+                (directory / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+            log.warning("%s: %s failed (recorded): %s", name, run.label, summary["failure"])
+        elif summary["failure"]:
             raise SceneError(f"study {name}: run {run.label} failed: {summary['failure']}")
     return study.report(out, study.runs) if comm.rank == 0 else []
 
@@ -190,6 +208,52 @@ def _dam_break_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
     return written + [table]
 
 
+def _porous_bed_convergence_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
+    """The porous_bed report over the resolutions, and the convergence table (`convergence.py`)."""
+    from .convergence import observed_order
+    written = _porous_bed_report(out, runs)
+    result = json.loads((out / "porous_bed.json").read_text())["runs"]
+    dxs = [load_case(r.case, **r.overrides).dx for r in runs]
+    ratios = [np.array(result[r.label]["H_over_H_i"]) for r in runs]
+    diffs = [float(np.sqrt(np.mean((a - b) ** 2))) for a, b in zip(ratios[:-1], ratios[1:])]
+    order = observed_order(tuple(dxs), *diffs) if len(dxs) == 3 else None
+    lines = ["", "## Convergence", "", "| dx [m] | RMS of H/H_i - theory | wall [s] |", "|---|---|---|"]
+    for r, dx in zip(runs, dxs):
+        summary = json.loads((out / r.label / "summary.json").read_text())
+        lines.append(f"| {dx:g} | {result[r.label]['rms_difference']:.4f} | {summary['wall_seconds']:.0f} |")
+    lines += ["", "| dx pair [m] | RMS of the H/H_i difference |", "|---|---|"]
+    lines += [f"| {a:g} / {b:g} | {d:.4f} |" for a, b, d in zip(dxs[:-1], dxs[1:], diffs)]
+    lines += ["", f"Observed order: {'-' if order is None else f'{order:.2f}'}"]
+    table = out / "porous_bed.md"
+    table.write_text(table.read_text() + "\n".join(lines) + "\n")
+    return written
+
+
+def _breakwater_convergence(out, runs):
+    from .breakwater_study import convergence_report
+    return convergence_report(out, runs)
+
+
+def _breakwater_interface(out, runs):
+    from .breakwater_study import interface_report
+    return interface_report(out, runs)
+
+
+def _tradeoff(out, runs):
+    from .tradeoff import report
+    return report(out, runs)
+
+
+def _tradeoff_runs() -> tuple[Run, ...]:
+    from .tradeoff import settings
+    runs = [Run(label, case, overrides) for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
+            for label, overrides in settings(case, dx)]
+    runs += [Run("porous_bed/dx0.04", "porous_bed", {"dx": 0.04}),
+             Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065}),
+             Run("breakwater/dx0.005", "breakwater", {"dx": 0.005})]
+    return tuple(runs)
+
+
 STUDIES: dict[str, Study] = {
     "porous_bed": Study((Run("interface_on", "porous_bed"),
                          Run("interface_off", "porous_bed", {"porous.interface_treatment": False}),
@@ -200,4 +264,12 @@ STUDIES: dict[str, Study] = {
                         _porous_bed_report),
     "porous_dam_breaks": Study((Run("liu1999", "porous_dam_break_liu1999"),
                                 Run("lin1998", "porous_dam_break_lin1998")), _dam_break_report),
+    "porous_bed-convergence": Study(tuple(Run(f"dx{dx:g}", "porous_bed", {"dx": dx}) for dx in (0.08, 0.04, 0.02)),
+                                    _porous_bed_convergence_report),
+    "breakwater-convergence": Study(tuple(Run(f"dx{dx:g}", "breakwater", {"dx": dx}) for dx in (0.0065, 0.005, 0.0035)),
+                                    _breakwater_convergence),
+    "breakwater-interface": Study((Run("interface_on", "breakwater"),
+                                   Run("interface_off", "breakwater", {"porous.interface_treatment": False})),
+                                  _breakwater_interface),
+    "tradeoff": Study(_tradeoff_runs(), _tradeoff, failures_recorded=True),
 }

@@ -106,3 +106,16 @@ def test_breakwater_at_dx_001_on_two_ranks(tmp_path):
     k = summary["transmission"]
     assert 0 < k["transmission"] < 1 and 0 < k["reflection"] < k["transmission"]
     assert 0 < k["dissipated_energy"] < 1
+
+
+def test_observed_order_of_a_known_error():
+    # differences made by an error e = C dx^p at the study's three resolutions give p back to 1e-6
+    from pisph.convergence import observed_order, rms_difference
+    dx = (0.0065, 0.005, 0.0035)
+    for p in (0.7, 1.0, 2.0, 3.1):
+        e = [0.3 * h ** p for h in dx]
+        assert observed_order(dx, e[0] - e[1], e[1] - e[2]) == pytest.approx(p, abs=1e-6)
+    assert observed_order(dx, 1.0, 2.0) is None  # differences that grow fit no positive order
+    # the RMS difference of two sampled lines, one shifted by 0.1: 0.1, on the overlap only
+    x = np.linspace(0, 1, 11)
+    assert rms_difference(x, x + 0.1, np.linspace(0.2, 1.0, 5), np.linspace(0.2, 1.0, 5)) == pytest.approx(0.1)
