@@ -119,3 +119,54 @@ def test_observed_order_of_a_known_error():
     # the RMS difference of two sampled lines, one shifted by 0.1: 0.1, on the overlap only
     x = np.linspace(0, 1, 11)
     assert rms_difference(x, x + 0.1, np.linspace(0.2, 1.0, 5), np.linspace(0.2, 1.0, 5)) == pytest.approx(0.1)
+
+
+def _fake_run(directory, dx, error, wall, case="breakwater"):
+    """A run folder as a finished breakwater run leaves it, its readings the exact ones plus `error`."""
+    directory.mkdir(parents=True)
+    t = np.linspace(0.0, 8.0, 801)
+    eta = _solitary(t, A, 2.5) + error
+    (directory / "gauges.csv").write_text("time,WG1,x0,WG2\n" + "\n".join(
+        f"{a},{b},{b},{0.5 * b}" for a, b in zip(t, eta)) + "\n")
+    rows = ["name,requested_time,time,z,u,w"]
+    for name in ("x-4cm", "x8cm"):
+        for z in np.linspace(0.0, 0.15, 31):
+            rows.append(f"{name},2.05,4.6,{z},{0.1 + z + error},{0.05 * z - error}")
+    (directory / "profiles.csv").write_text("\n".join(rows) + "\n")
+    (directory / "summary.json").write_text(json.dumps({"wall_seconds": wall, "time": 8.0, "failure": None,
+                                                        "ranks": 2, "steps": 100, "n_particles": 1000}))
+    (directory / "run_info.json").write_text(json.dumps({"scene": {"t_end": 8.0}}))
+
+
+def test_convergence_report_finds_the_order_of_a_known_error(tmp_path):
+    # readings off the exact ones by 2 dx^2: the table's differences shrink and its observed order is 2
+    from pisph.breakwater_study import convergence_report
+    from pisph.studies import STUDIES
+    runs = STUDIES["breakwater-convergence"].runs
+    for run in runs:
+        dx = pisph.load_case(run.case, **run.overrides).dx
+        _fake_run(tmp_path / run.label, dx, 2.0 * dx ** 2, wall=1.0 / dx)
+    convergence_report(tmp_path, runs)
+    result = json.loads((tmp_path / "breakwater_convergence.json").read_text())
+    for name, order in result["observed_order"].items():
+        assert order == pytest.approx(2.0, abs=1e-3), name
+        coarse, fine = result["rms_differences"][name]
+        assert fine < coarse
+
+
+def test_tradeoff_report_picks_the_least_error_inside_each_budget(tmp_path):
+    # three breakwater runs: the finest is the reference (error 0); inside 1 minute only the cheapest fits
+    from pisph.studies import Run
+    from pisph.tradeoff import report
+    runs = (Run("breakwater/a", "breakwater", {"dx": 0.01}), Run("breakwater/b", "breakwater", {"dx": 0.0065}),
+            Run("breakwater/c", "breakwater", {"dx": 0.005}))
+    for run, error, wall in zip(runs, (0.004, 0.001, 0.0), (50.0, 500.0, 3000.0)):
+        _fake_run(tmp_path / run.label, run.overrides["dx"], error, wall)
+    report(tmp_path, runs)
+    rows = {r["label"]: r for r in json.loads((tmp_path / "tradeoff.json").read_text())}
+    assert rows["breakwater/c"]["error"] == 0.0
+    # eta differs by the constant 0.004 at WG1 and 0.002 at WG2: RMS over both sqrt((0.004^2 + 0.002^2)/2) / A
+    assert rows["breakwater/a"]["error"] == pytest.approx(math.sqrt((0.004 ** 2 + 0.002 ** 2) / 2) / A, rel=1e-6)
+    table = (tmp_path / "accuracy_vs_cost.md").read_text()
+    assert "| 1 minute | breakwater/a" in table and "| 10 minutes | breakwater/b" in table
+    assert "| 1 hour | breakwater/c" in table
