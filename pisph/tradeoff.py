@@ -7,7 +7,8 @@ given) is set against its error:
 
 - `porous_bed` (Case I): RMS of H/H_i - Packwood & Peregrine (1980) over 4-28 m of bed;
 - `breakwater` (Case II): RMS difference of eta at WG1 and WG2 from the finest breakwater run of the
-  study, over A (the finest run's own error is not known and reads 0: it is the reference).
+  study, over that run's crest height at WG1 (the finest run's own error is not known and reads 0: it is
+  the reference).
 
 Writes tradeoff.json (every run: setting, wall time, ranks, steps, error), tradeoff.png (error against
 wall time, the Pareto front drawn) and accuracy_vs_cost.md: per case, the run with the least error inside
@@ -65,11 +66,12 @@ def _porous_bed_error(directory: Path) -> float:
     return float(np.sqrt(np.mean((ratio - theory) ** 2)))
 
 
-def _gauge_error(directory: Path, reference: Path, amplitude: float) -> float:
+def _gauge_error(directory: Path, reference: Path) -> float:
+    """RMS difference of eta at WG1 and WG2 from the reference run, over the reference's crest height at WG1."""
     from .breakwater_study import gauges
     a, b = gauges(directory), gauges(reference)
     parts = [rms_difference(a["time"], a[name], b["time"], b[name]) for name in ("WG1", "WG2")]
-    return float(np.sqrt(np.mean(np.square(parts)))) / amplitude
+    return float(np.sqrt(np.mean(np.square(parts)))) / float(np.nanmax(b["WG1"]))
 
 
 def report(out: Path, runs) -> list[Path]:
@@ -87,10 +89,9 @@ def report(out: Path, runs) -> list[Path]:
     breakwater = [(r, run) for r, run in zip(rows, runs) if r["case"] == "breakwater"]
     if breakwater:
         finest = min(breakwater, key=lambda pair: (pair[0]["dx"], pair[0]["courant"]))
-        amplitude = load_case("breakwater").wave_maker.amplitude
         for r, run in breakwater:
-            r["error"] = _gauge_error(out / run.label, out / finest[1].label, amplitude)
-            r["error_measure"] = f"RMS of eta at WG1, WG2 against {finest[1].label}, over A"
+            r["error"] = _gauge_error(out / run.label, out / finest[1].label)
+            r["error_measure"] = f"RMS of eta at WG1, WG2 against {finest[1].label}, over its crest at WG1"
     for r, run in zip(rows, runs):
         if r["case"] == "porous_bed":
             r["error"] = _porous_bed_error(out / run.label)

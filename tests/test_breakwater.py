@@ -13,7 +13,7 @@ from pisph.wave_coefficients import coefficients
 from test_parallel import _mpirun
 
 G, D = 9.81, 0.106
-A = 0.0477  # the case's amplitude (A/d = 0.45)
+A = 0.0477  # METHOD's A/d = 0.45: the crest height the case aims at at WG1
 
 
 def _solitary(t, height, t_crest):
@@ -74,7 +74,8 @@ def test_coarse_breakwater_reads_its_clock_profiles_and_window(tmp_path):
     assert first["requested_time"] == 1.45 and first["time"] == pytest.approx(passage, abs=1e-12)
     # under the crest at the weather face the water moves on, at most at the long-wave speed c H / (d + H)
     wet = np.isfinite(first["u"])
-    assert 0 < np.nanmean(first["u"][wet]) < math.sqrt(G * (D + A)) * A / (D + A)
+    a = scene.wave_maker.amplitude
+    assert 0 < np.nanmean(first["u"][wet]) < math.sqrt(G * (D + a)) * a / (D + a)
     # every requested time not after the end of the run is there, in order
     for pf in scene.instruments.profiles:
         due = [t for t in pf.times if passage + t - 1.45 < scene.t_end]
