@@ -245,12 +245,12 @@ def _tradeoff(out, runs):
 
 
 def _tradeoff_runs() -> tuple[Run, ...]:
-    from .tradeoff import settings
+    from .tradeoff import BREAKWATER_LEFT_OUT, settings
     runs = [Run(label, case, overrides) for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
-            for label, overrides in settings(case, dx)]
-    runs += [Run("porous_bed/dx0.04", "porous_bed", {"dx": 0.04}),
-             Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065}),
-             Run("breakwater/dx0.005", "breakwater", {"dx": 0.005})]
+            for label, overrides in settings(case, dx) if label not in BREAKWATER_LEFT_OUT]
+    runs += [Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065}),
+             Run("breakwater/dx0.005", "breakwater", {"dx": 0.005}),
+             Run("porous_bed/dx0.04", "porous_bed", {"dx": 0.04})]
     return tuple(runs)
 
 

@@ -49,7 +49,13 @@ def settings(case: str, dx: float) -> list[tuple[str, dict]]:
         (f"{case}/amg_reuse1", {**base, "solver.amg_reuse": 1}),
         (f"{case}/amg_reuse50", {**base, "solver.amg_reuse": 50}),
         (f"{case}/gui2015", {**base, "scheme": "gui2015"}),
+        (f"{case}/no_interface", {**base, "porous.interface_treatment": False}),
     ]
+
+
+# Left out of the breakwater's runs for their cost (a breakwater run at dx = 0.01 m takes minutes): the
+# porous bed's runs show what a smaller Courant number and a longer AMG reuse do.
+BREAKWATER_LEFT_OUT = ("breakwater/courant0.1", "breakwater/amg_reuse50")
 
 
 def _porous_bed_error(directory: Path) -> float:
