@@ -244,9 +244,29 @@ def _tradeoff(out, runs):
     return report(out, runs)
 
 
+def porous_bed_at(dx: float) -> dict:
+    """Overrides that run `porous_bed` at dx: where 3 m (the bed's start) is not a whole number of dx, the
+    piston stands upstream by less than dx so that it is, and the tank ends on the lattice past 46 m (the
+    bed runs to the end wall)."""
+    scene = load_case("porous_bed")
+    start, end = 3.0, scene.tank.x_max
+    x_min = round(start - math.ceil(start / dx - 1e-9) * dx, 12)
+    if abs(x_min) < 1e-9 * dx:
+        return {"dx": dx}
+    length = round(math.ceil((end - x_min) / dx - 1e-9) * dx, 12)
+    x_max = x_min + length
+    bed = scene.porous.zones[0]
+    _, _, z_min, z_max = bed.bounds()
+    zones = [{"name": bed.name, "x_min": start, "x_max": x_max, "z_min": z_min, "z_max": z_max,
+              "porosity": bed.porosity, "d50": bed.d50}]
+    return {"dx": dx, "tank.x_min": x_min, "tank.length": length,
+            "tank.floor": [{"x_max": start, "z": 0.0}, {"x_max": x_max, "z": -0.4}], "porous.zones": zones}
+
+
 def _tradeoff_runs() -> tuple[Run, ...]:
     from .tradeoff import BREAKWATER_LEFT_OUT, settings
-    runs = [Run(label, case, overrides) for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
+    runs = [Run(label, case, {**overrides, **(porous_bed_at(dx) if case == "porous_bed" else {})})
+            for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
             for label, overrides in settings(case, dx) if label not in BREAKWATER_LEFT_OUT]
     runs += [Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065}),
              Run("breakwater/dx0.005", "breakwater", {"dx": 0.005}),
@@ -264,7 +284,7 @@ STUDIES: dict[str, Study] = {
                         _porous_bed_report),
     "porous_dam_breaks": Study((Run("liu1999", "porous_dam_break_liu1999"),
                                 Run("lin1998", "porous_dam_break_lin1998")), _dam_break_report),
-    "porous_bed-convergence": Study(tuple(Run(f"dx{dx:g}", "porous_bed", {"dx": dx}) for dx in (0.08, 0.04, 0.02)),
+    "porous_bed-convergence": Study(tuple(Run(f"dx{dx:g}", "porous_bed", porous_bed_at(dx)) for dx in (0.08, 0.04, 0.02)),
                                     _porous_bed_convergence_report),
     "breakwater-convergence": Study(tuple(Run(f"dx{dx:g}", "breakwater", {"dx": dx}) for dx in (0.0065, 0.005, 0.0035)),
                                     _breakwater_convergence),
