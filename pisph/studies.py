@@ -79,7 +79,9 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
     study = STUDIES[name]
     if report_only:
         done = tuple(run for run in study.runs if _finished(out / run.label))
-        return study.report(out, done) if comm.rank == 0 and done else []
+        if not done:
+            raise SceneError(f"study {name}: no finished run in {out} to report on")
+        return study.report(out, done) if comm.rank == 0 else []
     for run in study.runs:
         directory = out / run.label
         if comm.bcast(_finished(directory) if comm.rank == 0 else None, root=0):

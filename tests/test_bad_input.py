@@ -32,6 +32,8 @@ CASES = [
     (("case", "breakwater", "instruments.transmission.structure_x=2.5"),
      "instruments.transmission: the structure (x = 2.5) must lie between", 2),
     (("case", "breakwater", "instruments.clock.crest_at=9"), "instruments.clock.crest_at: x = 9", 2),
+    (lambda t: ("study", "breakwater-interface", "--report", "--out", str(t / "none")),
+     "study breakwater-interface: no finished run in", 2),
     (lambda t: ("run", _scene_file(t, WATER + "[[instruments.windows]]\nname = 'w'\nx_min = 0.5\nx_max = 0.4\n"
                                            "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 0.4]", 2),
     (lambda t: ("run", _scene_file(t, WATER + "[[instruments.windows]]\nname = 'w'\nx_min = 0.5\nx_max = 1.4\n"
