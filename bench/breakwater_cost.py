@@ -41,7 +41,8 @@ def _run(ranks: int, overrides: list[str], out: Path, env_extra: dict, petsc: li
     result = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if result.returncode != 0:
-        raise SystemExit(f"breakwater run failed: {result.stderr.strip().splitlines()[-1:]}")
+        lines = result.stderr.strip().splitlines()
+        raise SystemExit(f"breakwater run failed: {lines[-1] if lines else 'exit code ' + str(result.returncode)}")
     return wall, result.stdout
 
 
@@ -73,7 +74,7 @@ def main() -> None:
         cache = {"NUMBA_CACHE_DIR": str(tmp / "numba_cache")}
         cold, _ = _run(args.ranks, [*base, f"t_end={args.cold_t_end}"], tmp / "cold", cache, [])
         warm, _ = _run(args.ranks, [*base, f"t_end={args.cold_t_end}"], tmp / "warm", cache, [])
-        wall, stdout = _run(args.ranks, [*base, f"t_end={args.t_end}"], tmp / "run", {}, ["-log_view"])
+        wall, stdout = _run(args.ranks, [*base, f"t_end={args.t_end}"], tmp / "run", cache, ["-log_view"])
         summary = json.loads((tmp / "run" / "summary.json").read_text())
     steps, particles = summary["steps"], summary["n_particles"]
     stages = {k: 1e3 * v / steps for k, v in summary["stage_seconds"].items()}

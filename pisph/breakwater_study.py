@@ -131,22 +131,27 @@ def interface_report(out: Path, runs) -> list[Path]:
     figure = out / "breakwater_interface.png"
     fig.savefig(figure, dpi=110)
     plt.close(fig)
-    on, off = (profiles[r.label] for r in runs)
-    result = {}
-    for component in ("u", "w"):
-        result[component] = {}
-        for name, band in (("in the block (z < 0.065 m)", on["z"] < 0.065), ("above it", on["z"] >= 0.065)):
-            result[component][name] = rms_difference(on["z"][band], on[component][band], off["z"], off[component])
+    result: dict[str, dict[str, float]] = {}
+    pair = [profiles[r.label] for r in runs]
+    if len(pair) == 2 and all(pf is not None for pf in pair):
+        on, off = pair
+        for component in ("u", "w"):
+            result[component] = {}
+            for name, band in (("in the block (z < 0.065 m)", on["z"] < 0.065), ("above it", on["z"] >= 0.065)):
+                result[component][name] = rms_difference(on["z"][band], on[component][band], off["z"], off[component])
     coefficients = {r.label: _summary(out / r.label).get("transmission") for r in runs}
     lines = ["# breakwater-interface", "", f"The run without the interface treatment against the default, at x = 0.0 m, "
-             f"t = {INTERFACE_TIME} s (case clock): RMS difference of the profiles [m/s].", "",
-             "| component | " + " | ".join(result["u"]) + " |", "|---|---|---|"]
-    for component in ("u", "w"):
-        lines.append(f"| {component} | " + " | ".join(f"{v:.4f}" for v in result[component].values()) + " |")
+             f"t = {INTERFACE_TIME} s (case clock): RMS difference of the profiles [m/s].", ""]
+    if result:
+        lines += ["| component | " + " | ".join(result["u"]) + " |", "|---|---|---|"]
+        lines += [f"| {c} | " + " | ".join(f"{v:.4f}" for v in result[c].values()) + " |" for c in ("u", "w")]
+    else:
+        lines.append("(both runs' profiles at that time are needed: " + ", ".join(
+            f"{label}: {'there' if pf is not None else 'missing'}" for label, pf in profiles.items()) + ")")
     lines += ["", "| run | K_t | K_r | dissipated energy |", "|---|---|---|---|"]
     for label, k in coefficients.items():
-        if k:
-            lines.append(f"| {label} | {k['transmission']:.3f} | {k['reflection']:.3f} | {k['dissipated_energy']:.3f} |")
+        cells = [k.get(key) if k else None for key in ("transmission", "reflection", "dissipated_energy")]
+        lines.append(f"| {label} | " + " | ".join("-" if v is None else f"{v:.3f}" for v in cells) + " |")
     table = out / "breakwater_interface.md"
     table.write_text("\n".join(lines) + "\n")
     (out / "breakwater_interface.json").write_text(json.dumps({"rms_difference": result,

@@ -7,8 +7,6 @@ RMS norms of one run's series against another's, on the coarser run's samples.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 
@@ -26,7 +24,7 @@ def rms_difference(x_a: np.ndarray, y_a: np.ndarray, x_b: np.ndarray, y_b: np.nd
 
 def observed_order(dx: tuple[float, float, float], coarse: float, fine: float) -> float | None:
     """p from D_32 = `coarse` (between dx[0] and dx[1]) and D_21 = `fine` (between dx[1] and dx[2]),
-    dx[0] > dx[1] > dx[2]; None when the differences do not shrink (no p > 0 fits)."""
+    dx[0] > dx[1] > dx[2]; None when no p in (0.001, 12) fits (differences that grow fit none)."""
     h3, h2, h1 = dx
     if not (coarse > 0 and fine > 0 and h3 > h2 > h1 > 0):
         return None
@@ -44,4 +42,4 @@ def observed_order(dx: tuple[float, float, float], coarse: float, fine: float) -
             low = mid
         else:
             high = mid
-    return 0.5 * (low + high) if math.isfinite(low) else None
+    return 0.5 * (low + high)

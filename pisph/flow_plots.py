@@ -3,8 +3,8 @@
 - `profiles_u.png`, `profiles_w.png`: at every requested profile time a panel with each section's u(z) (w(z))
   drawn at its section, x + s u (s m per m/s, the same on every panel), over the porous zones and blocks
   of the scene (the layout of a PIV figure);
-- `window_NAME_tT.png`: for every requested profile time, the window's frame nearest it (its own time in
-  the title): particles coloured by pressure, velocity arrows, the zones' outlines.
+- `window_NAME_tT.png`: for every requested profile time, the window's frame nearest it (`windows.h5`; its
+  own time in the title): particles coloured by pressure, velocity arrows, the zones' outlines.
 
 Times are on the case clock when the scene has one (the profile's requested times).
 """
@@ -31,8 +31,8 @@ def _outlines(scene: dict) -> list[np.ndarray]:
     return shapes
 
 
-def _profiles(group) -> dict[float, list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]]:
-    """requested time -> [(x, z, u, w)] over the sections (NaN where dry)."""
+def _profiles(group) -> dict[float, list]:
+    """requested time -> [(profile name, its HDF5 group with z, u, w)] over the sections (NaN where dry)."""
     by_time: dict[float, list] = {}
     for name in group:
         for key in group[name]:
@@ -65,15 +65,14 @@ def plot_flow(directory: str | Path, plt) -> list[Path]:
             for component in ("u", "w"):
                 written.append(_profile_figure(plt, by_time, sections, outlines, component,
                                                directory / f"profiles_{component}.png"))
-        if "windows" in group:
-            offset = _clock_offset(group)
-            for name in group["windows"]:
-                frames = group["windows"][name]
-                frame_times = np.array([frames[k].attrs["time"] for k in frames])
+        offset = _clock_offset(group)
+    if (directory / "windows.h5").is_file() and times:
+        with h5py.File(directory / "windows.h5", "r") as windows:
+            for name in windows:
+                frames = windows[name]
                 keys = list(frames)
-                for t in times:
-                    if frame_times.size == 0:
-                        break
+                frame_times = np.array([frames[k].attrs["time"] for k in keys])
+                for t in times if frame_times.size else ():
                     k = int(np.argmin(np.abs(frame_times - (t + offset))))
                     written.append(_window_figure(plt, frames[keys[k]], outlines, t, frame_times[k] - offset,
                                                   directory / f"window_{name}_t{t:.2f}.png"))

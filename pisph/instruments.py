@@ -25,12 +25,12 @@ Crest tracker: eta on a line of points dx apart along [x_min, x_max] with the co
 method; records max eta and its x at every sample, and the envelope max_t eta(x).
 
 Case clock (`[instruments.clock]`): the column elevation at x = crest_at is sampled with the series; the
-crest's passage is the time of its largest value (a parabola through the three samples around it), and
+crest's passage is the time of the first crest there (a parabola through the three samples around it), and
 profile times are then on the case clock. Such profiles are sampled with every series sample and read at
 the requested times by linear interpolation between the two samples around them, once the crest has
 passed (before that, `records()` lists none).
 
-Windows: the particles inside a box, gathered from every rank, every window interval.
+Windows: the particles inside a box, gathered from every rank and ordered by gid, every window interval.
 """
 from __future__ import annotations
 
@@ -41,10 +41,11 @@ from .interpolation import COLUMN_H_FACTOR, column_depth, point_sums
 from .kernels import kernel_id
 from .particles import FLUID, Particles
 from .scene import Scene
+from .wave_coefficients import first_crest
 
 WET_FRACTION = 0.2  # a full support sums to 1; at a flat free surface about 0.5, at a fluid corner 0.25
 NEAREST_COUNT = 3  # surface particles averaged by the paper's gauge
-WINDOW_FIELDS = ("x", "z", "u", "w", "p", "kind", "zone")
+WINDOW_FIELDS = ("gid", "x", "z", "u", "w", "p", "kind", "zone")
 
 
 def _parabola_peak(t: np.ndarray, y: np.ndarray) -> float:
@@ -209,19 +210,23 @@ class InstrumentSet:
         inside = np.flatnonzero((x >= wd.x_min) & (x <= wd.x_max) & (z >= wd.z_min) & (z <= wd.z_max))
         mine = {key: np.asarray(getattr(p, key)[inside]) for key in WINDOW_FIELDS}
         pieces = self.decomposition.allgather(mine)
-        frame = {key: np.concatenate([piece[key] for piece in pieces]) for key in WINDOW_FIELDS}
+        order = np.argsort(np.concatenate([piece["gid"] for piece in pieces]), kind="stable")  # as on one rank
+        frame = {key: np.concatenate([piece[key] for piece in pieces])[order] for key in WINDOW_FIELDS}
         frame["time"] = time
         self.window_frames[wd.name].append(frame)
         self._next_window[wd.name] = wd.t_min + wd.interval * (np.floor((time - wd.t_min) / wd.interval + 1e-9) + 1)
 
     def crest_passage(self) -> float | None:
-        """The time the crest passed clock.crest_at (None before it has: the largest elevation so far must lie
-        before the last sample); a parabola through the samples around the largest one."""
+        """The time the crest passed clock.crest_at: the first rise of eta there above half its largest value
+        that has fallen back below half (`wave_coefficients.first_crest`), at least half the wave maker's
+        amplitude high (still-water noise is no crest); a parabola through the samples around its top.
+        None before it has passed."""
         eta = np.asarray(self.clock_series)
         if self.clock is None or eta.size < 3:
             return None
-        k = int(np.argmax(eta))
-        if k == 0 or k >= eta.size - 1:
+        k = first_crest(eta)
+        maker = self.scene.wave_maker
+        if k is None or k == 0 or (maker is not None and eta[k] < 0.5 * maker.amplitude):
             return None
         t = np.asarray(self.times)
         return _parabola_peak(t[k - 1:k + 2], eta[k - 1:k + 2])

@@ -211,13 +211,8 @@ class OutputWriter:
                 sub.attrs["time"], sub.attrs["requested_time"] = rec["time"], rec["requested_time"]
                 for key in ("z", "u", "w", "fluid_weight"):
                     sub.create_dataset(key, data=rec[key])
-        for name, frames in records.get("windows", {}).items():
-            for k, frame in enumerate(frames):
-                sub = group.create_group(f"windows/{name}/{k:04d}")
-                sub.attrs["time"] = frame["time"]
-                for key, values in frame.items():
-                    if key != "time":
-                        sub.create_dataset(key, data=values)
+        if any(records.get("windows", {}).values()):
+            self._windows(records["windows"])
         clock = records.get("clock")
         if clock is not None:
             sub = group.create_group("clock")
@@ -226,6 +221,21 @@ class OutputWriter:
                 sub.attrs[key] = clock[key]
             sub.attrs["crest_passage"] = np.nan if clock["crest_passage"] is None else clock["crest_passage"]
         self._h5.flush()
+
+    def _windows(self, windows: dict) -> None:
+        """windows.h5, /NAME/NNNNNN per frame (attribute time), written whole to a temporary file and renamed:
+        rewriting frames inside particles.h5 at every snapshot left its space behind (HDF5 does not reclaim it)."""
+        import h5py
+        temporary = self.directory / "windows.h5.tmp"
+        with h5py.File(temporary, "w") as h5:
+            for name, frames in windows.items():
+                for k, frame in enumerate(frames):
+                    sub = h5.create_group(f"{name}/{k:06d}")
+                    sub.attrs["time"] = frame["time"]
+                    for key, values in frame.items():
+                        if key != "time":
+                            sub.create_dataset(key, data=values)
+        os.replace(temporary, self.directory / "windows.h5")
 
     def _table(self, filename: str, header: list[str], columns: list[np.ndarray]) -> None:
         temporary = self.directory / (filename + ".tmp")  # renamed when whole: a kill leaves the last one

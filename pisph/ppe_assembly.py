@@ -57,7 +57,7 @@ def _pair(rx, rz, vb, ca, cb, h, kernel, eta2):
     coefficients (the flux form of a jump in c); with c = 1/rho this is Eq. (20)'s m_b 8/(rho_a + rho_b)^2.
     A solid neighbour carries the fluid particle's coefficient (the caller passes c_b = c_a): it stands for the
     fluid's pressure field beyond the wall (`wall_pressure.py`), not for a material of its own. The last value,
-    the pair at a's own coefficient, is what the first-moment correction removes (see `_row`). Scalars only:
+    the pair at a's own coefficient, is what the first-moment correction removes (`assemble_ppe_blocks`). Scalars only:
     array arguments cost numba a reference count a call, three times the pair's arithmetic."""
     dist = math.sqrt(rx * rx + rz * rz)
     dw = kernel_derivative(dist, h, kernel)

@@ -365,11 +365,13 @@ class Instruments:
         if repeated:
             raise SceneError(f"instruments: names must be unique, repeated: {', '.join(repeated)}")
         if self.transmission is not None:
-            gauges = {g.name for g in self.gauges}
+            gauges = {g.name: g.method for g in self.gauges}
             for key in ("incident", "transmitted"):
                 name = getattr(self.transmission, key)
                 if name not in gauges:
                     raise SceneError(f"instruments.transmission.{key}: no gauge named {name!r}")
+                if gauges[name] != "column":  # the paper's gauge reads NaN before the first step and is noisy
+                    raise SceneError(f"instruments.transmission.{key}: gauge {name!r} must use the column method")
 
     @property
     def empty(self) -> bool:

@@ -32,7 +32,7 @@ from typing import Callable
 import numpy as np
 
 from .cases import load_case
-from .errors import SceneError
+from .errors import SceneError, SimulationError
 
 log = logging.getLogger(__name__)
 
@@ -93,17 +93,19 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
         log.info("%s: running %s into %s", name, run.label, directory)
         progress = Progress(scene.t_end, comm.rank)
         try:
-            summary = sim.run(progress=progress)
+            sim.run(progress=progress)
+        except SimulationError as exc:
+            if not study.failures_recorded:
+                raise SimulationError(f"study {name}: run {run.label} failed: {exc}") from None
+            if comm.rank == 0:  # the run's end is part of the measurement: not run again on resuming
+                path = directory / "summary.json"
+                summary = json.loads(path.read_text())
+                summary["failure_recorded"] = True
+                path.write_text(json.dumps(summary, indent=2, default=float))
+            log.warning("%s: %s failed (recorded): %s", name, run.label, exc)
         finally:
             progress.close()
-        sim.close()
-        if summary["failure"] and study.failures_recorded:
-            if comm.rank == 0:  # the run's end is part of the measurement: not run again on resuming
-                summary["failure_recorded"] = True
-                (directory / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
-            log.warning("%s: %s failed (recorded): %s", name, run.label, summary["failure"])
-        elif summary["failure"]:
-            raise SceneError(f"study {name}: run {run.label} failed: {summary['failure']}")
+            sim.close()
     return study.report(out, study.runs) if comm.rank == 0 else []
 
 

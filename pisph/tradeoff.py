@@ -93,8 +93,9 @@ def report(out: Path, runs) -> list[Path]:
                      "ranks": summary["ranks"], "steps": summary["steps"], "particles": summary["n_particles"],
                      "failure": summary["failure"]})
     breakwater = [(r, run) for r, run in zip(rows, runs) if r["case"] == "breakwater"]
-    if breakwater:
-        finest = min(breakwater, key=lambda pair: (pair[0]["dx"], pair[0]["courant"]))
+    finished = [pair for pair in breakwater if pair[0]["failure"] is None]
+    if finished:  # the reference: the finest run that reached its end
+        finest = min(finished, key=lambda pair: (pair[0]["dx"], pair[0]["courant"]))
         for r, run in breakwater:
             r["error"] = _gauge_error(out / run.label, out / finest[1].label)
             r["error_measure"] = f"RMS of eta at WG1, WG2 against {finest[1].label}, over its crest at WG1"

@@ -4,7 +4,8 @@ The incident gauge (upstream, at x_i) sees the incident crest at t_i and, later,
 x_s) sends back; the two are told apart in time. With c = sqrt(g (d + H_i)) the solitary wave's celerity
 (Rayleigh) at the measured incident height H_i:
 
-- incident window: t < t_i + (x_s - x_i) / c (the reflection cannot be back before);
+- the incident crest: the largest sample of the first rise above half the record's largest value;
+- incident window: t < t_i + (x_s - x_i) / c, halfway to the reflection's return at t_i + 2 (x_s - x_i) / c;
 - reflected window: from there to t_i + 2 (x_s - x_i) / c + (x_i - x_p) / c, x_p the piston: halfway to
   the time the reflection, sent back again by the piston, would return;
 - transmitted window at the downstream gauge (x_t): t < t_t + (x_e - x_t) / c, x_e the downstream end
@@ -22,8 +23,27 @@ import math
 import numpy as np
 
 
+_trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy 2 renamed it
+
+
 def _energy(t: np.ndarray, eta: np.ndarray, mask: np.ndarray) -> float:
-    return float(np.trapz(np.where(mask, eta, 0.0) ** 2, t))
+    return float(_trapezoid(np.where(mask, eta, 0.0) ** 2, t))
+
+
+def first_crest(eta: np.ndarray) -> int | None:
+    """The largest sample of the first rise above half the record's largest value: the incident wave's crest
+    even when a later one (a reflection, a wave sent back by the far end) is larger. None without a rise
+    that has fallen back below half (the crest has not passed yet)."""
+    top = float(np.max(eta)) if eta.size else 0.0
+    if not top > 0:
+        return None
+    above = eta >= 0.5 * top
+    start = int(np.argmax(above))
+    below = np.flatnonzero(~above[start:])
+    if below.size == 0:
+        return None
+    end = start + int(below[0])
+    return start + int(np.argmax(eta[start:end]))
 
 
 def coefficients(t: np.ndarray, eta_incident: np.ndarray, eta_transmitted: np.ndarray, x_incident: float,
@@ -31,32 +51,32 @@ def coefficients(t: np.ndarray, eta_incident: np.ndarray, eta_transmitted: np.nd
                  gravity: float) -> dict[str, float | None]:
     """The coefficients of the module docstring; None where a window is not (yet) in the record."""
     t = np.asarray(t, float)
-    eta_i = np.asarray(eta_incident, float)
-    eta_t = np.asarray(eta_transmitted, float)
-    k_i = int(np.argmax(eta_i))
-    height = float(eta_i[k_i])
-    out: dict[str, float | None] = {"incident_height": height, "incident_crest_time": float(t[k_i]),
-                                    "reflection": None, "transmission": None, "reflection_energy": None,
-                                    "transmission_energy": None, "dissipated_energy": None}
-    if not height > 0:
+    eta_i = np.nan_to_num(np.asarray(eta_incident, float))
+    eta_t = np.nan_to_num(np.asarray(eta_transmitted, float))
+    out: dict[str, float | None] = {"incident_height": None, "incident_crest_time": None, "reflection": None,
+                                    "transmission": None, "reflection_energy": None, "transmission_energy": None,
+                                    "dissipated_energy": None}
+    k_i = first_crest(eta_i)
+    if k_i is None:
         return out
+    height = float(eta_i[k_i])
+    out["incident_height"], out["incident_crest_time"] = height, float(t[k_i])
     c = math.sqrt(gravity * (depth + height))
     out["celerity"] = c
+    # halfway between the incident crest and the reflection's return from the structure (2 (x_s - x_i) / c)
     split = t[k_i] + (x_structure - x_incident) / c
     incident = t < split
-    # the incident crest must be the largest sample before the split: a reflection larger than the
-    # incident wave would have been taken for it
-    k_i = int(np.argmax(np.where(incident, eta_i, -np.inf)))
-    height, out["incident_height"], out["incident_crest_time"] = float(eta_i[k_i]), float(eta_i[k_i]), float(t[k_i])
     energy_i = _energy(t, eta_i, incident)
     reflected_end = t[k_i] + 2 * (x_structure - x_incident) / c + (x_incident - x_piston) / c
     if t[-1] >= reflected_end:
         reflected = (t >= split) & (t < reflected_end)
         out["reflection"] = float(eta_i[reflected].max()) / height
         out["reflection_energy"] = math.sqrt(_energy(t, eta_i, reflected) / energy_i)
-    k_t = int(np.argmax(eta_t))
+    k_t = first_crest(eta_t)
+    if k_t is None:
+        return out
     transmitted_end = t[k_t] + (x_end - x_transmitted) / c
-    if k_t < t.size - 1 and t[-1] >= transmitted_end:
+    if t[-1] >= transmitted_end:
         transmitted = t < transmitted_end
         out["transmission"] = float(eta_t[transmitted].max()) / height
         out["transmission_crest_time"] = float(t[k_t])

@@ -35,9 +35,9 @@ CASES = [
     (lambda t: ("study", "breakwater-interface", "--report", "--out", str(t / "none")),
      "study breakwater-interface: no finished run in", 2),
     (lambda t: ("run", _scene_file(t, WATER + "[[instruments.windows]]\nname = 'w'\nx_min = 0.5\nx_max = 0.4\n"
-                                           "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 0.4]", 2),
+                                           "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 0.4] z[0.0, 0.1] is empty", 2),
     (lambda t: ("run", _scene_file(t, WATER + "[[instruments.windows]]\nname = 'w'\nx_min = 0.5\nx_max = 1.4\n"
-                                           "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 1.4]", 2),
+                                           "z_min = 0.0\nz_max = 0.1\n")), "window w: the box x[0.5, 1.4] z[0.0, 0.1] lies outside the tank", 2),
     (("case", "dam_break", "dx=-1"), "dx: must be a positive number", 2),
     (("case", "dam_break", "tank.width=2"), "tank.width: unknown key", 2),
     (("case", "no_such_case"), "unknown case 'no_such_case'", 2),

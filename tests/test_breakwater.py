@@ -40,6 +40,12 @@ def test_coefficients_of_a_synthetic_record():
     assert out["reflection_energy"] == pytest.approx(0.2, abs=2e-3)
     assert out["transmission_energy"] == pytest.approx(0.6, abs=2e-3)
     assert out["dissipated_energy"] == pytest.approx(1 - 0.04 - 0.36, abs=3e-3)
+    # a reflection larger than the incident wave (a steep structure, a far end sending the wave back) is
+    # still told from it: the incident crest is the first one
+    big = _solitary(t, height, t_i) + 1.3 * _solitary(t, height, t_i + 2 * (x_s - x_i) / c)
+    out = coefficients(t, big, eta_t, x_i, x_t, x_s, -4.0, 4.0, D, G)
+    assert out["incident_height"] == pytest.approx(height, rel=1e-3)
+    assert out["reflection"] == pytest.approx(1.3, abs=2e-3)
     # a record that ends before the reflection is back gives no reflection coefficient, not a wrong one
     short = t < t_i + 2.0
     out = coefficients(t[short], eta_i[short], eta_t[short], x_i, x_t, x_s, -4.0, 4.0, D, G)
@@ -47,12 +53,13 @@ def test_coefficients_of_a_synthetic_record():
 
 
 def test_crest_passage_between_samples():
-    # the crest time from three samples 0.01 s apart: the parabola's vertex is within 1 ms of the true crest
-    # (a sech^2 crest is a parabola to 4th order over +-0.01 s); the largest sample alone is up to 5 ms off
-    t = np.arange(0.0, 1.0, 0.01)
+    # the crest time from three samples about 0.01 s apart, unevenly spaced as steps are: the parabola's vertex
+    # is within 0.1 ms of the true crest (the sech^2 crest's quartic term over +-0.01 s moves it by ~20 us);
+    # the largest sample alone is up to 5 ms off
+    t = np.cumsum(np.r_[0.0, 0.01 * (1 + 0.3 * np.sin(np.arange(99)))])
     eta = _solitary(t, A, 0.4537)
     k = int(np.argmax(eta))
-    assert abs(_parabola_peak(t[k - 1:k + 2], eta[k - 1:k + 2]) - 0.4537) < 1e-3
+    assert abs(_parabola_peak(t[k - 1:k + 2], eta[k - 1:k + 2]) - 0.4537) < 1e-4
 
 
 def test_coarse_breakwater_reads_its_clock_profiles_and_window(tmp_path):
@@ -122,7 +129,7 @@ def test_observed_order_of_a_known_error():
     assert rms_difference(x, x + 0.1, np.linspace(0.2, 1.0, 5), np.linspace(0.2, 1.0, 5)) == pytest.approx(0.1)
 
 
-def _fake_run(directory, dx, error, wall, case="breakwater"):
+def _fake_run(directory, error, wall):
     """A run folder as a finished breakwater run leaves it, its readings the exact ones plus `error`."""
     directory.mkdir(parents=True)
     t = np.linspace(0.0, 8.0, 801)
@@ -146,7 +153,7 @@ def test_convergence_report_finds_the_order_of_a_known_error(tmp_path):
     runs = STUDIES["breakwater-convergence"].runs
     for run in runs:
         dx = pisph.load_case(run.case, **run.overrides).dx
-        _fake_run(tmp_path / run.label, dx, 2.0 * dx ** 2, wall=1.0 / dx)
+        _fake_run(tmp_path / run.label, 2.0 * dx ** 2, wall=1.0 / dx)
     convergence_report(tmp_path, runs)
     result = json.loads((tmp_path / "breakwater_convergence.json").read_text())
     for name, order in result["observed_order"].items():
@@ -162,7 +169,7 @@ def test_tradeoff_report_picks_the_least_error_inside_each_budget(tmp_path):
     runs = (Run("breakwater/a", "breakwater", {"dx": 0.01}), Run("breakwater/b", "breakwater", {"dx": 0.0065}),
             Run("breakwater/c", "breakwater", {"dx": 0.005}))
     for run, error, wall in zip(runs, (0.004, 0.001, 0.0), (50.0, 500.0, 3000.0)):
-        _fake_run(tmp_path / run.label, run.overrides["dx"], error, wall)
+        _fake_run(tmp_path / run.label, error, wall)
     report(tmp_path, runs)
     rows = {r["label"]: r for r in json.loads((tmp_path / "tradeoff.json").read_text())}
     assert rows["breakwater/c"]["error"] == 0.0

@@ -30,3 +30,29 @@ def test_empty_and_invalid():
     assert nl.offsets.tolist() == [0] and nl.indices.size == 0
     with pytest.raises(ValueError):
         build_neighbour_list(np.zeros(3), np.zeros(3), 0.0)
+
+
+def _cell_order(x, z, radius):
+    """The lists in the order the search promises (every assembly and operator sums in it, so a change of
+    order changes results in the last bits): cells column by column (i, then j), within a cell by index."""
+    i = ((x - x.min()) / radius).astype(int)
+    j = ((z - z.min()) / radius).astype(int)
+    lists = []
+    for a in range(x.size):
+        found = []
+        for ci in range(i[a] - 1, i[a] + 2):
+            for cj in range(j[a] - 1, j[a] + 2):
+                for b in np.flatnonzero((i == ci) & (j == cj)):
+                    if b != a and (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 < radius * radius:
+                        found.append(b)
+        lists.append(found)
+    return lists
+
+
+def test_neighbour_lists_come_in_cell_order():
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-0.3, 0.7, 600)
+    z = rng.uniform(0.0, 0.4, 600)
+    nl = build_neighbour_list(x, z, 0.05)
+    for a, expected in enumerate(_cell_order(x, z, 0.05)):
+        assert nl.indices[nl.offsets[a]:nl.offsets[a + 1]].tolist() == expected
