@@ -102,7 +102,8 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
                 summary = json.loads(path.read_text())
                 summary["failure_recorded"] = True
                 path.write_text(json.dumps(summary, indent=2, default=float))
-            log.warning("%s: %s failed (recorded): %s", name, run.label, exc)
+            if comm.rank == 0:
+                log.warning("%s: %s failed (recorded): %s", name, run.label, exc)
         finally:
             progress.close()
             sim.close()
