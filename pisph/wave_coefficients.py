@@ -2,14 +2,16 @@
 
 The incident gauge (upstream, at x_i) sees the incident crest at t_i and, later, what the structure (at
 x_s) sends back; the two are told apart in time. With c = sqrt(g (d + H_i)) the solitary wave's celerity
-(Rayleigh) at the measured incident height H_i:
+(Rayleigh) at the measured incident height H_i, and w_-, w_+ the times from the crest back and on to
+where the incident wave is down to 5 % of H_i (its half-widths):
 
 - the incident crest: the largest sample of the first rise above half the record's largest value;
-- incident window: t < t_i + (x_s - x_i) / c, halfway to the reflection's return at t_i + 2 (x_s - x_i) / c;
-- reflected window: from there to t_i + 2 (x_s - x_i) / c + (x_i - x_p) / c, x_p the piston: halfway to
-  the time the reflection, sent back again by the piston, would return;
+- incident window: t_i - 2 w_- to t_i + 2 w_+;
+- reflected window: the same around t_r = t_i + 2 (x_s - x_i) / c, the return of the crest's reflection
+  from the structure's weather face; the records' later waves (the trough a piston leaves when it
+  stops, reflections of reflections) fall outside it;
 - transmitted window at the downstream gauge (x_t): t < t_t + (x_e - x_t) / c, x_e the downstream end
-  (before anything the end sends back returns).
+  (the leading crest and the waves it sheds behind it, before anything the end sends back returns).
 
 Height coefficients K_r = max eta (reflected) / H_i and K_t = max eta (transmitted) / H_i; energy
 coefficients from E = int eta^2 dt over each window (a solitary wave's energy flux goes as eta^2 in the
@@ -47,7 +49,7 @@ def first_crest(eta: np.ndarray) -> int | None:
 
 
 def coefficients(t: np.ndarray, eta_incident: np.ndarray, eta_transmitted: np.ndarray, x_incident: float,
-                 x_transmitted: float, x_structure: float, x_piston: float, x_end: float, depth: float,
+                 x_transmitted: float, x_structure: float, x_end: float, depth: float,
                  gravity: float) -> dict[str, float | None]:
     """The coefficients of the module docstring; None where a window is not (yet) in the record."""
     t = np.asarray(t, float)
@@ -63,13 +65,16 @@ def coefficients(t: np.ndarray, eta_incident: np.ndarray, eta_transmitted: np.nd
     out["incident_height"], out["incident_crest_time"] = height, float(t[k_i])
     c = math.sqrt(gravity * (depth + height))
     out["celerity"] = c
-    # halfway between the incident crest and the reflection's return from the structure (2 (x_s - x_i) / c)
-    split = t[k_i] + (x_structure - x_incident) / c
-    incident = t < split
+    low = np.flatnonzero(eta_i < 0.05 * height)
+    before, after = low[low < k_i], low[low > k_i]
+    if before.size == 0 or after.size == 0:
+        return out
+    back, on = t[k_i] - t[before[-1]], t[after[0]] - t[k_i]
+    incident = (t >= t[k_i] - 2 * back) & (t <= t[k_i] + 2 * on)
     energy_i = _energy(t, eta_i, incident)
-    reflected_end = t[k_i] + 2 * (x_structure - x_incident) / c + (x_incident - x_piston) / c
-    if t[-1] >= reflected_end:
-        reflected = (t >= split) & (t < reflected_end)
+    t_r = t[k_i] + 2 * (x_structure - x_incident) / c
+    if t[-1] >= t_r + 2 * on:
+        reflected = (t >= t_r - 2 * back) & (t <= t_r + 2 * on)
         out["reflection"] = float(eta_i[reflected].max()) / height
         out["reflection_energy"] = math.sqrt(_energy(t, eta_i, reflected) / energy_i)
     k_t = first_crest(eta_t)
@@ -94,5 +99,5 @@ def scene_coefficients(scene, records: dict) -> dict[str, float | None] | None:
     gauges = {g.name: g.x for g in scene.instruments.gauges}
     tank = scene.tank
     return coefficients(records["time"], records["gauges"][spec.incident], records["gauges"][spec.transmitted],
-                        gauges[spec.incident], gauges[spec.transmitted], spec.structure_x, tank.x_min, tank.x_max,
+                        gauges[spec.incident], gauges[spec.transmitted], spec.structure_x, tank.x_max,
                         scene.still_water_depth, scene.physics.gravity)

@@ -33,7 +33,9 @@ def test_coefficients_of_a_synthetic_record():
     x_i, x_s, x_t = -1.8, 0.0, 1.8
     eta_i = _solitary(t, height, t_i) + 0.2 * _solitary(t, height, t_i + 2 * (x_s - x_i) / c)
     eta_t = 0.6 * _solitary(t, height, t_i + (x_t - x_i) / c)
-    out = coefficients(t, eta_i, eta_t, x_i, x_t, x_s, -4.0, 4.0, D, G)
+    # and the trough a stopping piston sends 1.1 s behind the reflection: outside the reflected window
+    eta_i -= 0.2 * _solitary(t, height, t_i + 2 * (x_s - x_i) / c + 1.1)
+    out = coefficients(t, eta_i, eta_t, x_i, x_t, x_s, 4.0, D, G)
     assert out["incident_height"] == pytest.approx(height, rel=1e-3)
     assert out["reflection"] == pytest.approx(0.2, abs=2e-3)
     assert out["transmission"] == pytest.approx(0.6, abs=2e-3)
@@ -43,12 +45,12 @@ def test_coefficients_of_a_synthetic_record():
     # a reflection larger than the incident wave (a steep structure, a far end sending the wave back) is
     # still told from it: the incident crest is the first one
     big = _solitary(t, height, t_i) + 1.3 * _solitary(t, height, t_i + 2 * (x_s - x_i) / c)
-    out = coefficients(t, big, eta_t, x_i, x_t, x_s, -4.0, 4.0, D, G)
+    out = coefficients(t, big, eta_t, x_i, x_t, x_s, 4.0, D, G)
     assert out["incident_height"] == pytest.approx(height, rel=1e-3)
     assert out["reflection"] == pytest.approx(1.3, abs=2e-3)
     # a record that ends before the reflection is back gives no reflection coefficient, not a wrong one
     short = t < t_i + 2.0
-    out = coefficients(t[short], eta_i[short], eta_t[short], x_i, x_t, x_s, -4.0, 4.0, D, G)
+    out = coefficients(t[short], eta_i[short], eta_t[short], x_i, x_t, x_s, 4.0, D, G)
     assert out["reflection"] is None and out["transmission"] is None
 
 
