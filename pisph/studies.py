@@ -273,10 +273,12 @@ def _tradeoff_runs() -> tuple[Run, ...]:
     runs = [Run(label, case, {**overrides, **(porous_bed_at(dx) if case == "porous_bed" else {})})
             for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
             for label, overrides in settings(case, dx) if label not in BREAKWATER_LEFT_OUT]
-    runs += [Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065}),
-             Run("breakwater/dx0.005", "breakwater", {"dx": 0.005}),
-             Run("porous_bed/dx0.04", "porous_bed", {"dx": 0.04})]
-    return tuple(runs)
+    finer = [Run("breakwater/dx0.005", "breakwater", {"dx": 0.005}),
+             Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065})]
+    # the breakwater's reference and the resolution runs straight after its base and Courant runs: the
+    # other settings' errors are measured against the finest run
+    at = [r.label for r in runs].index("breakwater/rtol1e-5")
+    return tuple(runs[:at] + finer + runs[at:] + [Run("porous_bed/dx0.04", "porous_bed", {"dx": 0.04})])
 
 
 STUDIES: dict[str, Study] = {
