@@ -268,13 +268,23 @@ def porous_bed_at(dx: float) -> dict:
             "tank.floor": [{"x_max": start, "z": 0.0}, {"x_max": x_max, "z": -0.4}], "porous.zones": zones}
 
 
+def breakwater_at(dx: float) -> dict:
+    """Overrides that run `breakwater` at dx: where its 8 m are not a whole number of dx (0.0065, 0.0035 m),
+    the tank runs on to the next lattice point past x = +4 m (by less than dx, at the absorbing end)."""
+    length = load_case("breakwater").tank.length
+    cells = length / dx
+    if abs(cells - round(cells)) < 1e-9 * cells:
+        return {"dx": dx}
+    return {"dx": dx, "tank.length": round(math.ceil(cells) * dx, 12)}
+
+
 def _tradeoff_runs() -> tuple[Run, ...]:
     from .tradeoff import BREAKWATER_LEFT_OUT, settings
     runs = [Run(label, case, {**overrides, **(porous_bed_at(dx) if case == "porous_bed" else {})})
             for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
             for label, overrides in settings(case, dx) if label not in BREAKWATER_LEFT_OUT]
-    finer = [Run("breakwater/dx0.005", "breakwater", {"dx": 0.005}),
-             Run("breakwater/dx0.0065", "breakwater", {"dx": 0.0065})]
+    finer = [Run("breakwater/dx0.005", "breakwater", breakwater_at(0.005)),
+             Run("breakwater/dx0.0065", "breakwater", breakwater_at(0.0065))]
     # the breakwater's reference and the resolution runs straight after its base and Courant runs: the
     # other settings' errors are measured against the finest run
     at = [r.label for r in runs].index("breakwater/rtol1e-5")
@@ -293,7 +303,8 @@ STUDIES: dict[str, Study] = {
                                 Run("lin1998", "porous_dam_break_lin1998")), _dam_break_report),
     "porous_bed-convergence": Study(tuple(Run(f"dx{dx:g}", "porous_bed", porous_bed_at(dx)) for dx in (0.08, 0.04, 0.02)),
                                     _porous_bed_convergence_report),
-    "breakwater-convergence": Study(tuple(Run(f"dx{dx:g}", "breakwater", {"dx": dx}) for dx in (0.0065, 0.005, 0.0035)),
+    "breakwater-convergence": Study(tuple(Run(f"dx{dx:g}", "breakwater", breakwater_at(dx))
+                                          for dx in (0.0065, 0.005, 0.0035)),
                                     _breakwater_convergence),
     "breakwater-interface": Study((Run("interface_on", "breakwater"),
                                    Run("interface_off", "breakwater", {"porous.interface_treatment": False})),

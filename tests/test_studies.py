@@ -26,3 +26,14 @@ def test_a_failure_ends_a_study_that_does_not_record_them(tmp_path, monkeypatch)
     with pytest.raises(SimulationError, match="study failing: run bad failed"):
         studies.run_study("failing", tmp_path)
     assert not studies._finished(tmp_path / "bad")
+
+
+def test_every_study_run_builds():
+    # a run that cannot be built (a dx that leaves the tank or a floor step off the lattice) would stop its
+    # study hours in; the particles of every run of every study are built here
+    from pisph.cases import load_case
+    from pisph.geometry import build_particles
+    for name, study in studies.STUDIES.items():
+        for run in study.runs:
+            scene = load_case(run.case, **run.overrides)
+            assert len(build_particles(scene)) > 0, (name, run.label)
