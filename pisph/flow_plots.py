@@ -17,6 +17,9 @@ import numpy as np
 
 from .particles import FLUID
 
+ARROWS = 250  # velocity arrows in a window picture
+ARROW_LENGTH = 0.03  # m, the fastest one
+
 
 def _outlines(scene: dict) -> list[np.ndarray]:
     """Closed outlines (k x 2) of the scene's porous zones and solid blocks, from its dictionary."""
@@ -117,16 +120,19 @@ def _window_figure(plt, frame, outlines, t: float, frame_t: float, path: Path) -
     fig, ax = plt.subplots(figsize=(9, 4))
     points = ax.scatter(x[fluid], z[fluid], c=p[fluid], s=4, cmap="viridis", lw=0)
     ax.scatter(x[~fluid], z[~fluid], s=3, color="0.4", lw=0)
-    every = max(1, int(np.sqrt(max(fluid.sum(), 1) / 400)))  # about 400 arrows
-    pick = np.flatnonzero(fluid)[::every * every]
-    ax.quiver(x[pick], z[pick], u[pick], w[pick], angles="xy", scale_units="xy", scale=4.0, width=0.002)
+    pick = np.flatnonzero(fluid)[::max(1, int(fluid.sum()) // ARROWS)]
+    speed = float(np.max(np.hypot(u[pick], w[pick]))) if pick.size else 0.0
+    scale = speed / ARROW_LENGTH if speed > 0 else 1.0  # the fastest arrow ARROW_LENGTH m long
+    ax.quiver(x[pick], z[pick], u[pick], w[pick], angles="xy", scale_units="xy", scale=scale, width=0.0025)
     for outline in outlines:
-        ax.plot(outline[:, 0], outline[:, 1], color="w", lw=1.0)
+        ax.plot(outline[:, 0], outline[:, 1], color="r", lw=1.0)
+    ax.set_xlim(x.min(), x.max())
+    ax.set_ylim(0.0, z.max() + ARROW_LENGTH)
     fig.colorbar(points, ax=ax, label="p [Pa]")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.set_title(f"t = {t:.2f} s (frame at {frame_t:.3f} s); arrows: 1 m/s = 0.25 m", fontsize=9)
+    ax.set_title(f"t = {t:.2f} s (frame at {frame_t:.3f} s); the longest arrow {speed:.2f} m/s", fontsize=9)
     return _save(plt, fig, path)
 
 
