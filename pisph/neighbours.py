@@ -46,6 +46,15 @@ def _bin(x, z, radius):
     return cell, counts, order, nx, nz
 
 
+@njit(cache=True, inline="always")
+def _block(c, nx, nz):
+    """The columns i0 <= i < i1 and rows j0 <= j < j1 of the 3 x 3 cells around cell c = i nz + j, cut at the
+    grid's edges (scalars only: numba reference-counts array arguments)."""
+    i = c // nz
+    j = c - i * nz
+    return max(i - 1, 0), min(i + 2, nx), max(j - 1, 0), min(j + 2, nz)
+
+
 @njit(cache=True)
 def _search(x, z, radius):
     """One pass over the particles: the candidates of a are the three columns of cells around its own, each
@@ -58,23 +67,17 @@ def _search(x, z, radius):
     r2 = radius * radius
     bound = 0
     for a in range(n):
-        ia = cell[a] // nz
-        ja = cell[a] - ia * nz
-        j0 = max(ja - 1, 0)
-        j1 = min(ja + 2, nz)
-        for i in range(max(ia - 1, 0), min(ia + 2, nx)):
+        i0, i1, j0, j1 = _block(cell[a], nx, nz)
+        for i in range(i0, i1):
             bound += start[i * nz + j1] - start[i * nz + j0]
     buffer = np.empty(bound, dtype=np.int32)
     offsets = np.zeros(n + 1, dtype=np.int64)
     cursor = 0
     for a in range(n):
-        ia = cell[a] // nz
-        ja = cell[a] - ia * nz
-        j0 = max(ja - 1, 0)
-        j1 = min(ja + 2, nz)
+        i0, i1, j0, j1 = _block(cell[a], nx, nz)
         xa = x[a]
         za = z[a]
-        for i in range(max(ia - 1, 0), min(ia + 2, nx)):
+        for i in range(i0, i1):
             for k in range(start[i * nz + j0], start[i * nz + j1]):
                 dx = xa - xs[k]
                 dz = za - zs[k]
