@@ -12,8 +12,8 @@
   `gauges.csv` (eta [m] per gauge), `probes.csv` (p and p - p_hydrostatic [Pa] per probe),
   `crest.csv` (max eta and its x), `crest_envelope.csv` (max over time of eta(x)),
   `profiles.csv` (u, w [m/s] along z per profile and time; with a case clock `requested_time` is on
-  it), and the same arrays in `particles.h5` under `/instruments`, with the windows' particles
-  (`/instruments/windows/NAME/NNNN`) and the case clock (`/instruments/clock`).
+  it), and the same arrays in `particles.h5` under `/instruments`, with the case clock
+  (`/instruments/clock`); the windows' particles in `windows.h5` (`/NAME/NNNNNN` a frame, attribute time).
 - `summary.json`: totals at the end (or at the failure, with its message).
 - `run_info.json`: command, scene, versions, rank count, PETSc options.
 """

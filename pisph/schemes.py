@@ -165,6 +165,13 @@ IMPACT = Scheme(
 )
 
 SCHEMES: dict[str, Scheme] = {s.name: s for s in (PISPH, GUI2015, IMPACT)}
+
+
+def scheme_variant(base: str, **changes) -> dict:
+    """Scene overrides putting a scene on a variant of a named scheme, named after its changes, as a study of
+    the choices or a test does (cases and users pick names)."""
+    label = ",".join(f"{key}={value}" for key, value in changes.items())
+    return {"scheme": dataclasses.replace(get_scheme(base), name=f"{base}[{label}]", **changes)}
 DEFAULT_SCHEME = PISPH.name
 
 

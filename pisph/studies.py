@@ -102,7 +102,6 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
                 summary = json.loads(path.read_text())
                 summary["failure_recorded"] = True
                 path.write_text(json.dumps(summary, indent=2, default=float))
-            if comm.rank == 0:
                 log.warning("%s: %s failed (recorded): %s", name, run.label, exc)
         finally:
             progress.close()
@@ -264,8 +263,9 @@ def porous_bed_at(dx: float) -> dict:
     _, _, z_min, z_max = bed.bounds()
     zones = [{"name": bed.name, "x_min": start, "x_max": x_max, "z_min": z_min, "z_max": z_max,
               "porosity": bed.porosity, "d50": bed.d50}]
+    solid, bed_floor = scene.tank.floor_pieces
     return {"dx": dx, "tank.x_min": x_min, "tank.length": length,
-            "tank.floor": [{"x_max": start, "z": 0.0}, {"x_max": x_max, "z": -0.4}], "porous.zones": zones}
+            "tank.floor": [{"x_max": start, "z": solid.z}, {"x_max": x_max, "z": bed_floor.z}], "porous.zones": zones}
 
 
 def breakwater_at(dx: float) -> dict:

@@ -16,22 +16,15 @@ budgets of 1 minute, 10 minutes and 1 hour of wall time, from the measurements.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
 import numpy as np
 
 from .convergence import rms_difference
-from .schemes import get_scheme
+from .schemes import scheme_variant
 
 BUDGETS = ((60.0, "1 minute"), (600.0, "10 minutes"), (3600.0, "1 hour"))
-
-
-def variant(base: str, **changes) -> dict:
-    """Overrides putting a run on a variant of a named scheme (a study of the choices; cases pick names)."""
-    label = ",".join(f"{key}={value}" for key, value in changes.items())
-    return {"scheme": dataclasses.replace(get_scheme(base), name=f"{base}[{label}]", **changes)}
 
 
 def settings(case: str, dx: float) -> list[tuple[str, dict]]:
@@ -44,8 +37,8 @@ def settings(case: str, dx: float) -> list[tuple[str, dict]]:
         (f"{case}/courant0.4", {**base, "courant": 0.4}),
         (f"{case}/rtol1e-5", {**base, "solver.ksp_rtol": 1e-5}),
         (f"{case}/wendland", {**base, "kernel": "wendland_c2"}),
-        (f"{case}/no_shifting", {**base, **variant("pisph", shifting_coefficient=None, shifting_max_fraction=None)}),
-        (f"{case}/density_surface", {**base, **variant("pisph", surface_detection="density")}),
+        (f"{case}/no_shifting", {**base, **scheme_variant("pisph", shifting_coefficient=None, shifting_max_fraction=None)}),
+        (f"{case}/density_surface", {**base, **scheme_variant("pisph", surface_detection="density")}),
         (f"{case}/amg_reuse1", {**base, "solver.amg_reuse": 1}),
         (f"{case}/amg_reuse50", {**base, "solver.amg_reuse": 50}),
         (f"{case}/gui2015", {**base, "scheme": "gui2015"}),

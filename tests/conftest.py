@@ -1,22 +1,12 @@
 """Shared helpers: small scenes and lattices for the tests."""
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from pisph.ppe_assembly import assemble_ppe_blocks
-from pisph.schemes import get_scheme
 from pisph.scene import FluidBlock, Scene, Tank
-
-
-
-def scheme_variant(base: str, **changes) -> dict:
-    """Scene overrides that put a scene on a variant of a named scheme, as a study of the choices does
-    (cases and users pick names)."""
-    label = ",".join(f"{key}={value}" for key, value in changes.items())
-    return {"scheme": dataclasses.replace(get_scheme(base), name=f"{base}[{label}]", **changes)}
+from pisph.schemes import scheme_variant  # noqa: F401 - the tests import it from here
 
 
 # The default scheme with the paper's PPE pair, the density-invariant source (Eq. 10) with the Laplacian of
