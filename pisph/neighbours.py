@@ -2,9 +2,11 @@
 
 The result is a compressed-sparse-row list: the neighbours of particle a are
 `indices[offsets[a]:offsets[a+1]]`, every particle b != a with
-|r_a - r_b| < radius. Every particle loop of a step reuses this list; loops
-evaluated at moved positions rely on the list radius carrying a skin (see
-`simulation.py`).
+|r_a - r_b| < radius. One list is searched per step with a skin that covers the
+step's displacements (`projection.Projection.list_radius`); `within` cuts it to
+the pairs inside the kernel support at each set of positions the step
+evaluates at, so that the particle loops do not pass over the skin's pairs
+(in a wave they are 40 % of the list).
 """
 from __future__ import annotations
 
@@ -81,11 +83,9 @@ def _search(x, z, radius):
             for k in range(start[i * nz + j0], start[i * nz + j1]):
                 dx = xa - xs[k]
                 dz = za - zs[k]
-                if dx * dx + dz * dz < r2:
-                    b = order[k]
-                    if b != a:
-                        buffer[cursor] = b
-                        cursor += 1
+                b = order[k]
+                buffer[cursor] = b  # written always, kept if a neighbour: no branch to mispredict
+                cursor += (dx * dx + dz * dz < r2) & (b != a)
         offsets[a + 1] = cursor
     return offsets, buffer[:cursor].copy()
 
@@ -97,4 +97,33 @@ def build_neighbour_list(x: np.ndarray, z: np.ndarray, radius: float) -> Neighbo
     if x.shape[0] == 0:
         return NeighbourList(np.zeros(1, np.int64), np.zeros(0, np.int32), radius)
     offsets, indices = _search(x, z, float(radius))
+    return NeighbourList(offsets, indices, float(radius))
+
+
+@njit(cache=True)
+def _within(offsets, indices, x, z, r2):
+    n = offsets.shape[0] - 1
+    kept = np.empty(indices.shape[0], dtype=np.int32)
+    cut = np.zeros(n + 1, dtype=np.int64)
+    cursor = 0
+    for a in range(n):
+        xa = x[a]
+        za = z[a]
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            dx = xa - x[b]
+            dz = za - z[b]
+            kept[cursor] = b  # written always, kept if inside: no branch to mispredict on a 60/40 test
+            cursor += dx * dx + dz * dz < r2
+        cut[a + 1] = cursor
+    return cut, kept[:cursor]
+
+
+def within(nl: NeighbourList, x: np.ndarray, z: np.ndarray, radius: float) -> NeighbourList:
+    """The pairs of `nl` closer than `radius` at positions (x, z), in the list's order (the loops' sums then
+    add the same terms in the same order: pairs beyond the kernel support contribute exactly 0). `nl` must
+    cover (x, z): every pair closer than `radius` there must be in it (`Projection.cover`)."""
+    if radius > nl.radius:
+        raise ValueError(f"a list of radius {nl.radius} cannot give the pairs within {radius}")
+    offsets, indices = _within(nl.offsets, nl.indices, x, z, float(radius) ** 2)
     return NeighbourList(offsets, indices, float(radius))

@@ -32,7 +32,7 @@ import numpy as np
 from . import operators
 from .free_surface import detect_free_surface, open_umbrella, unanchored_clusters
 from .kernels import SUPPORT_RADIUS, kernel_id
-from .neighbours import NeighbourList, build_neighbour_list
+from .neighbours import NeighbourList, build_neighbour_list, within
 from .geometry import open_region
 from .particles import FIXED, FLUID, Particles
 from .porous_drag import PorousDrag
@@ -89,7 +89,7 @@ class Projection:
     # -- the step ---------------------------------------------------------------------
     def advance(self, p: Particles, n: int, dt: float, max_speed: float) -> NeighbourList:
         """Advance the owned particles p[:n] by dt (p[n:] is the halo); returns the step's neighbour
-        list, valid at r_{n+1}, with the halo's positions and velocities refreshed."""
+        list (with its skin), valid at r_{n+1}, with the halo's positions and velocities refreshed."""
         total = len(p)
         rho0 = self.scene.physics.rho0
         volume = p.mass / rho0
@@ -97,44 +97,53 @@ class Projection:
         with self.timers.stage("neighbours"):
             nl = build_neighbour_list(p.x, p.z, self.list_radius(max_speed, dt))
         anchor = (p.x.copy(), p.z.copy())
-        u_star, w_star = self.predict(p, nl, n, dt)
+        near_n = self.near(nl, *anchor)
+        u_star, w_star = self.predict(p, near_n, n, dt)
         if self.drag is not None:
             u_star, w_star, coefficient = self.porous_drag(p, dt, u_star, w_star, coefficient)
         x_star, z_star = p.x + u_star * dt, p.z + w_star * dt
         nl = self.cover(nl, anchor, x_star, z_star)
-        xg, zg = self._positions(p, nl, anchor, x_star, z_star, u_star, w_star, dt, n)
+        xg, zg = self._positions(p, near_n, anchor, x_star, z_star, u_star, w_star, dt, n)
         nl = self.cover(nl, anchor, xg, zg)
+        near_star = self.near(nl, x_star, z_star)
+        near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
-            rho_star = operators.predicted_density(nl.offsets, nl.indices, x_star, z_star, p.mass, p.kind, self.h,
-                                                   self.kernel, n, self.scene.physics.gravity * dt * dt)
-            surface = self.free_surface(p, nl, x_star, z_star, rho_star, n)
-            source = self._source(p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n)
+            rho_star = operators.predicted_density(near_star.offsets, near_star.indices, x_star, z_star, p.mass,
+                                                   p.kind, self.h, self.kernel, n, self.scene.physics.gravity * dt * dt)
+            surface = self.free_surface(p, near_star, x_star, z_star, rho_star, n)
+            source = self._source(p, near_star, x_star, z_star, u_star, w_star, volume, rho_star, dt, n)
             if self._jump_source:
-                source = source - self.coefficient_jump_source(p, nl, xg, zg, u_star, w_star, volume, coefficient,
+                source = source - self.coefficient_jump_source(p, near_g, xg, zg, u_star, w_star, volume, coefficient,
                                                                dt, n)
             source = self._closed_domain(surface, source, p, n)
         rho_star, surface = self._local(total, rho_star, surface)
         with self.timers.stage("operators"):
-            spray = unanchored_clusters(nl.offsets, nl.indices, xg, zg, p.kind, surface, self.support, n)
+            spray = unanchored_clusters(near_g.offsets, near_g.indices, xg, zg, p.kind, surface, self.support, n)
         [surface] = self._local(total, surface[:n] | spray)
         with self.timers.stage("operators"):
-            weight_sum, wall_constant = self.wall_condition(p, nl, xg, zg, surface, dt)
-        pressure = self._solve(p, nl, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p,
+            weight_sum, wall_constant = self.wall_condition(p, near_g, xg, zg, surface, dt)
+        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p,
                                n)
         if self.interface is not None:
-            pressure = self.interface_pressure(p, nl, xg, zg, pressure, surface, volume, weight_sum, wall_constant, n)
+            pressure = self.interface_pressure(p, near_g, xg, zg, pressure, surface, volume, weight_sum, wall_constant,
+                                               n)
         with self.timers.stage("operators"):
-            extrapolate_wall_pressure(nl.offsets, nl.indices, xg, zg, p.kind, pressure, weight_sum,
+            extrapolate_wall_pressure(near_g.offsets, near_g.indices, xg, zg, p.kind, pressure, weight_sum,
                                       wall_constant, self.h, self.kernel)
-            u_new, w_new = self.correct(p, nl, xg, zg, pressure, u_star, w_star, volume, coefficient, dt, n)
+            u_new, w_new = self.correct(p, near_g, xg, zg, pressure, u_star, w_star, volume, coefficient, dt, n)
             self.move(p, n, u_new, w_new, dt)
             p.p, p.rho, p.free_surface = pressure, rho_star, surface
         self._exchange_positions(p, p.u, p.w)
         nl = self.cover(nl, anchor, p.x, p.z)
         if self.scheme.ppe_source == "divergence_free":
-            self.correct_density(p, nl, n, dt, surface, volume, coefficient)
+            self.correct_density(p, self.near(nl, p.x, p.z), n, dt, surface, volume, coefficient)
             nl = self.cover(nl, anchor, p.x, p.z)
         return nl
+
+    def near(self, nl: NeighbourList, x: np.ndarray, z: np.ndarray) -> NeighbourList:
+        """The pairs of the step's list inside the kernel support at (x, z) (`neighbours.within`)."""
+        with self.timers.stage("neighbours"):
+            return within(nl, x, z, self.support)
 
     def predict(self, p: Particles, nl: NeighbourList, n: int, dt: float):
         """u* = u_n + (nu lap u_n + f - g e_z) dt for fluid particles (Eq. 7-9; Eq. 19 with the no-slip

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pisph.neighbours import build_neighbour_list
+from pisph.neighbours import build_neighbour_list, within
 
 
 def _brute(x, z, radius):
@@ -56,3 +56,22 @@ def test_neighbour_lists_come_in_cell_order():
     nl = build_neighbour_list(x, z, 0.05)
     for a, expected in enumerate(_cell_order(x, z, 0.05)):
         assert nl.indices[nl.offsets[a]:nl.offsets[a + 1]].tolist() == expected
+
+
+def test_within_cuts_a_skinned_list_at_moved_positions_in_its_order():
+    # A list with a skin, searched at r0, cut at positions moved by less than half the skin: the pairs closer
+    # than the support there (brute force), in the skinned list's order (the loops' sums keep their order).
+    rng = np.random.default_rng(3)
+    x0, z0 = rng.uniform(0.0, 1.0, 800), rng.uniform(0.0, 0.5, 800)
+    support, skin = 0.04, 0.02
+    nl = build_neighbour_list(x0, z0, support + skin)
+    x, z = x0 + rng.uniform(-0.007, 0.007, 800), z0 + rng.uniform(-0.007, 0.007, 800)
+    near = within(nl, x, z, support)
+    expected = _brute(x, z, support)
+    for a in range(800):
+        full = nl.indices[nl.offsets[a]:nl.offsets[a + 1]]
+        kept = near.indices[near.offsets[a]:near.offsets[a + 1]]
+        assert set(kept) == expected[a]
+        assert kept.tolist() == [b for b in full if b in expected[a]]
+    with pytest.raises(ValueError, match="cannot give"):
+        within(nl, x, z, support + 2 * skin)
