@@ -75,6 +75,11 @@ class SolveStats:
 class PressureSolver:
     """GMRES + BoomerAMG for one PPE per step; owns its PETSc handles."""
 
+    # A hierarchy stays while at most this many rows, over all ranks, changed between a Dirichlet row and a PPE
+    # row since it was built: each is a rank-one change of the operator, worth at most about one more GMRES
+    # iteration, and a set-up costs about 17 (docs/validation.md#pressure-solve).
+    ROW_CHANGES = 4
+
     def __init__(self, rtol: float, max_it: int, reuse_setup: int, comm=None) -> None:
         self.comm = PETSc.Comm(comm) if comm is not None else PETSc.COMM_WORLD
         opts = PETSc.Options()
@@ -99,18 +104,20 @@ class PressureSolver:
         self.matrix = None
         self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
         self.rtol = self.ksp.getTolerances()[0]
-        # The AMG hierarchy of one step preconditions the next ones well (particles move little):
-        # it is rebuilt every `reuse_setup` solves (`solver.amg_reuse`), when the number of unknowns changes, when
-        # any row changed between a Dirichlet row (P = 0) and a PPE row since the last rebuild (the old hierarchy
-        # then holds an identity where the matrix has a Laplacian, or the reverse: a one-step-old hierarchy took
-        # 60 iterations where a fresh one takes 7 in the dam break; docs/validation.md), when the iterations grow
-        # past twice those right after the last rebuild, or when a solve fails.
+        # The AMG hierarchy of one step preconditions the next ones well (particles move little): it is rebuilt
+        # every `reuse_setup` solves (`solver.amg_reuse`), when the unknowns change or are renumbered, when more
+        # than ROW_CHANGES rows changed between a Dirichlet row (P = 0) and a PPE row since the last rebuild (the
+        # old hierarchy then holds an identity where the matrix has a Laplacian, or the reverse: a stale hierarchy
+        # took 60 iterations where a fresh one takes 7 in the dam break; docs/validation.md), when the iterations
+        # grow past twice those right after the last rebuild, or when a solve fails.
         self.reuse_setup = max(int(reuse_setup), 1)
         self._since_setup = 0
         self._setup_iterations = 0
         self._last_iterations = 0
         self._setup_fixed: np.ndarray | None = None  # the Dirichlet rows at the last rebuild
         self._fixed: np.ndarray | None = None  # those of the current solve
+        self._stale: str | None = None  # a reason the hierarchy is stale whatever the rows ("renumbered", "follower")
+        self.setups: dict[str, int] = {}  # AMG set-ups by reason (`_rebuild_reason`; "retry": after a failure)
 
     def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray,
               fixed: np.ndarray | None = None, follow: bool = False) -> tuple[np.ndarray, SolveStats]:
@@ -140,9 +147,10 @@ class PressureSolver:
         x = self.matrix.createVecRight()
         x.array[:] = guess
         self._fixed = fixed
-        rebuild = resized or (not follow and (self._since_setup >= self.reuse_setup or self._rows_changed(fixed) or
-                                              self._last_iterations > max(2 * self._setup_iterations,
-                                                                          self._setup_iterations + 3)))
+        reason = self._rebuild_reason(resized, follow, fixed)
+        rebuild = reason is not None
+        if rebuild:
+            self.setups[reason] = self.setups.get(reason, 0) + 1
         try:
             setup, solve = self._solve(b, x, rebuild, follow)
         except (PETSc.Error, _NotConverged):
@@ -151,6 +159,7 @@ class PressureSolver:
             # A lagged preconditioner may be too stale: once more with a fresh one, and a fresh KSP
             # (PETSc leaves a KSP whose solve raised unusable).
             x.array[:] = guess
+            self.setups["retry"] = self.setups.get("retry", 0) + 1
             self.ksp.destroy()
             self.ksp = self._make_ksp()
             try:
@@ -165,13 +174,33 @@ class PressureSolver:
         x.destroy()
         return result, stats
 
+    def _rebuild_reason(self, resized: bool, follow: bool, fixed: np.ndarray | None) -> str | None:
+        """Why this solve builds a new AMG hierarchy (None: it reuses the last one); see `__init__`."""
+        if resized:
+            return "unknowns"
+        if follow:
+            return None
+        if self._stale is not None:
+            return self._stale
+        if self._since_setup >= self.reuse_setup:
+            return "interval"
+        if self._rows_changed(fixed):
+            return "dirichlet_rows"
+        if self._last_iterations > max(2 * self._setup_iterations, self._setup_iterations + 3):
+            return "iterations"
+        return None
+
     def _rows_changed(self, fixed: np.ndarray | None) -> bool:
-        """Whether any rank's Dirichlet rows differ from those at the last rebuild (collective)."""
+        """Whether more than `ROW_CHANGES` rows, over all ranks, differ between a Dirichlet row and a PPE row
+        from those at the last rebuild (collective)."""
         if fixed is None:
             return False
-        mine = self._setup_fixed is None or self._setup_fixed.shape != fixed.shape or \
-            bool(np.any(self._setup_fixed != fixed))
-        return self.comm.tompi4py().allreduce(int(mine)) > 0 if self.comm.getSize() > 1 else mine
+        if self._setup_fixed is None or self._setup_fixed.shape != fixed.shape:
+            mine = fixed.shape[0] + 1
+        else:
+            mine = int(np.count_nonzero(self._setup_fixed != fixed))
+        changed = self.comm.tompi4py().allreduce(mine) if self.comm.getSize() > 1 else mine
+        return changed > self.ROW_CHANGES
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
@@ -191,7 +220,7 @@ class PressureSolver:
 
     def invalidate(self) -> None:
         """The unknowns were renumbered: the next solve builds a new preconditioner."""
-        self._since_setup = self.reuse_setup
+        self._stale = "renumbered"
 
     def _solve(self, b, x, rebuild: bool, follow: bool = False) -> tuple[float, float]:
         self.ksp.getPC().setReusePreconditioner(not rebuild)
@@ -207,8 +236,9 @@ class PressureSolver:
             self._since_setup = 0
             self._setup_iterations = self.ksp.getIterationNumber()
             self._setup_fixed = None if self._fixed is None else self._fixed.copy()
+            self._stale = None
         if rebuild and follow:
-            self._since_setup = self.reuse_setup  # the hierarchy is the follower's: the next solve makes its own
+            self._stale = "follower"  # the hierarchy is the follower's: the next solve makes its own
         if not follow:
             self._since_setup += 1
         return t1 - t0, t2 - t1

@@ -258,6 +258,7 @@ class Simulation:
             "wall_seconds": wall_seconds,
             "mean_ppe_iterations": float(np.mean(iterations)) if iterations else 0.0,
             "max_ppe_iterations": int(max(iterations)) if iterations else 0,
+            "amg_setups": dict(self.projection.solver.setups),
             "volume_initial": self._initial["volume"],
             "volume_final": final["volume"],
             "max_kinetic_energy": max((row["kinetic_energy"] for row in self.history), default=0.0),
