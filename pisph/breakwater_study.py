@@ -14,33 +14,26 @@ from pathlib import Path
 import numpy as np
 
 from .convergence import observed_order, rms_difference
+from .output import read_table
 
 CONVERGENCE_SECTIONS = ("x-4cm", "x8cm")
 CONVERGENCE_TIME = 2.05
 INTERFACE_SECTION, INTERFACE_TIME = "x0cm", 1.45
 
 
-def _csv(path: Path) -> dict[str, np.ndarray]:
-    header = path.read_text().splitlines()[0].split(",")
-    body = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=None, encoding=None, names=header)
-    return {name: body[name] for name in header}
-
-
 def profile(directory: Path, section: str, time: float) -> dict[str, np.ndarray] | None:
     """z, u, w of the profile `section` at requested (case-clock) time `time` in a run's profiles.csv."""
-    path = directory / "profiles.csv"
-    if not path.is_file():
+    table = read_table(directory / "profiles.csv", text=("name",))
+    if table is None:
         return None
-    table = _csv(path)
-    pick = (table["name"] == section) & np.isclose(table["requested_time"].astype(float), time)
+    pick = (table["name"] == section) & np.isclose(table["requested_time"], time)
     if not pick.any():
         return None
-    return {key: table[key][pick].astype(float) for key in ("z", "u", "w")}
+    return {key: table[key][pick] for key in ("z", "u", "w")}
 
 
 def gauges(directory: Path) -> dict[str, np.ndarray]:
-    table = _csv(directory / "gauges.csv")
-    return {key: np.asarray(value, float) for key, value in table.items()}
+    return read_table(directory / "gauges.csv")
 
 
 def _summary(directory: Path) -> dict:

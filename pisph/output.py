@@ -37,6 +37,23 @@ SERIES_COLUMNS = ("step", "time", "dt", "ppe_solves", "ppe_iterations", "kinetic
                   "volume", "max_speed", "front_x", "wall_penetration")
 
 
+def read_table(path: str | Path, text: tuple[str, ...] = ()) -> dict[str, np.ndarray] | None:
+    """The columns of a CSV table a run wrote, by header name: the columns named in `text` as strings (a
+    profile's name), the others as floats; None when the file is missing or has no row."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        return None
+    body = np.array(rows[1:], dtype=str)
+    columns = {}
+    for k, name in enumerate(rows[0]):
+        columns[name] = body[:, k] if name in text else body[:, k].astype(float)
+    return columns
+
+
 EARLIER_RUN = ("summary.json", "particles.h5", "run_info.json")  # a folder holding any of these holds a run
 
 

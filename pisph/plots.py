@@ -10,22 +10,12 @@ Also `python -m pisph plot DIR` for a finished run.
 """
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 
-
-def _table(path: Path) -> dict[str, np.ndarray] | None:
-    if not path.is_file():
-        return None
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    if len(rows) < 2:
-        return None
-    header, body = rows[0], np.array(rows[1:], dtype=float)
-    return {name: body[:, k] for k, name in enumerate(header)}
+from .output import read_table
 
 
 def plot_run(directory: str | Path) -> list[Path]:
@@ -42,13 +32,13 @@ def plot_run(directory: str | Path) -> list[Path]:
     amplitude = (info.get("scene", {}).get("wave_maker") or {}).get("amplitude")
     depth = maker.get("depth")
 
-    gauges = _table(directory / "gauges.csv")
+    gauges = read_table(directory / "gauges.csv")
     if gauges:
         series = {name: values for name, values in gauges.items() if name != "time"}
         written.append(_time_series(plt, gauges["time"], series, "eta [m]", "free-surface elevation at the gauges",
                                     directory / "gauges.png"))
 
-    envelope = _table(directory / "crest_envelope.csv")
+    envelope = read_table(directory / "crest_envelope.csv")
     if envelope:
         fig, ax = plt.subplots(figsize=(9, 4))
         x, eta = envelope["x"], envelope["eta_max"]
@@ -66,7 +56,7 @@ def plot_run(directory: str | Path) -> list[Path]:
         ax.legend(fontsize=8)
         written.append(_save(fig, directory / "crest.png"))
 
-    probes = _table(directory / "probes.csv")
+    probes = read_table(directory / "probes.csv")
     if probes:
         suffix = "_p_dynamic"
         series = {name[: -len(suffix)]: values for name, values in probes.items() if name.endswith(suffix)}

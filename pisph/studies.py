@@ -33,6 +33,7 @@ import numpy as np
 
 from .cases import load_case
 from .errors import SceneError, SimulationError
+from .output import read_table
 
 log = logging.getLogger(__name__)
 
@@ -123,12 +124,6 @@ def packwood_peregrine(distance: np.ndarray, H_i: float, h0: float, h_p: float, 
     return 1.0 / (1.0 + C_s * (H_i / h0) * (distance / h0))
 
 
-def _csv(path: Path) -> dict[str, np.ndarray]:
-    header = path.read_text().splitlines()[0].split(",")
-    body = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {name: body[:, k] for k, name in enumerate(header)}
-
-
 def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
     import matplotlib
     matplotlib.use("Agg")
@@ -142,7 +137,7 @@ def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
     result = {"distance_m": DISTANCES.tolist(), "runs": {}}
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4))
     for run in runs:
-        envelope = _csv(out / run.label / "crest_envelope.csv")
+        envelope = read_table(out / run.label / "crest_envelope.csv")
         H_i = float(np.interp(start, envelope["x"], envelope["eta_max"]))
         ratio = np.interp(start + DISTANCES, envelope["x"], envelope["eta_max"]) / H_i
         theory = packwood_peregrine(DISTANCES, H_i, h0, h_p, zone.K_p, scene.physics.nu, scene.physics.gravity)
@@ -153,7 +148,7 @@ def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
         pairs = result["runs"][run.label]["pressure_pairs"] = {}
         if not (out / run.label / "probes.csv").is_file():
             continue
-        probes = _csv(out / run.label / "probes.csv")
+        probes = read_table(out / run.label / "probes.csv")
         for above, below in (("P1", "P2"), ("P3", "P4"), ("P5", "P6")):
             a, b = probes[f"{above}_p_dynamic"][1:], probes[f"{below}_p_dynamic"][1:]  # t = 0 has no pressure yet
             pairs[f"{above}/{below}"] = {"max_dynamic_Pa": float(np.nanmax(np.abs(a))),

@@ -53,11 +53,12 @@ BREAKWATER_LEFT_OUT = ("breakwater/courant0.1", "breakwater/amg_reuse50")
 
 def _porous_bed_error(directory: Path) -> float:
     from .cases import load_case
-    from .studies import DISTANCES, _csv, packwood_peregrine
+    from .output import read_table
+    from .studies import DISTANCES, packwood_peregrine
     scene = load_case("porous_bed")
     zone = scene.porous.zones[0]
     x0, _, z0, z1 = zone.bounds()
-    envelope = _csv(directory / "crest_envelope.csv")
+    envelope = read_table(directory / "crest_envelope.csv")
     H_i = float(np.interp(x0, envelope["x"], envelope["eta_max"]))
     ratio = np.interp(x0 + DISTANCES, envelope["x"], envelope["eta_max"]) / H_i
     theory = packwood_peregrine(DISTANCES, H_i, scene.water_level - z1, z1 - z0, zone.K_p, scene.physics.nu,

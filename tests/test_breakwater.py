@@ -8,7 +8,7 @@ import pytest
 
 import pisph
 from pisph.instruments import _parabola_peak
-from pisph.studies import _csv
+from pisph.output import read_table
 from pisph.wave_coefficients import coefficients
 from test_parallel import _mpirun
 
@@ -107,7 +107,7 @@ def test_breakwater_at_dx_001_on_two_ranks(tmp_path):
     info = json.loads((tmp_path / "run_info.json").read_text())
     assert summary["failure"] is None and summary["time"] == pytest.approx(8.0)
     assert summary["n_particles"] == info["n_particles"]  # no particle lost
-    gauges = _csv(tmp_path / "gauges.csv")
+    gauges = read_table(tmp_path / "gauges.csv")
     # the crest at WG1 within 5 % of A (d/10 loses about 3 % over the 2.2 m from the piston)
     assert gauges["WG1"].max() == pytest.approx(A, rel=0.05)
     assert gauges["WG2"].max() < gauges["WG1"].max()

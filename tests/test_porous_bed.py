@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import pisph
-from pisph.studies import DISTANCES, _csv, packwood_peregrine
+from pisph.output import read_table
+from pisph.studies import DISTANCES, packwood_peregrine
 from test_parallel import _mpirun
 
 RHO_G = 1000.0 * 9.81
@@ -33,14 +34,14 @@ def test_crest_decays_over_the_bed_as_packwood_and_peregrine(tmp_path):
     assert result.returncode == 0, result.stderr
     scene = pisph.load_case("porous_bed")
     zone = scene.porous.zones[0]
-    envelope = _csv(tmp_path / "crest_envelope.csv")
+    envelope = read_table(tmp_path / "crest_envelope.csv")
     H_i = float(np.interp(3.0, envelope["x"], envelope["eta_max"]))
     assert H_i == pytest.approx(H_I, rel=0.05)  # the piston's wave reaches the bed at the height asked for
     ratio = np.interp(3.0 + DISTANCES, envelope["x"], envelope["eta_max"]) / H_i
     theory = packwood_peregrine(DISTANCES, H_i, 0.4, 0.4, zone.K_p, 1.0e-6, 9.81)
     # the 3 % at every 4 m (the paper's ISPH lies slightly below the theory)
     assert np.all(np.abs(ratio - theory) < 0.03), (ratio, theory)
-    probes = _csv(tmp_path / "probes.csv")
+    probes = read_table(tmp_path / "probes.csv")
     for above, below in PAIRS:
         a, b = probes[f"{above}_p_dynamic"][1:], probes[f"{below}_p_dynamic"][1:]
         # each pair within 5 % of its peak dynamic pressure throughout (METHOD section 6.3)
