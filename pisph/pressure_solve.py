@@ -79,6 +79,9 @@ class PressureSolver:
     # row since it was built: each is a rank-one change of the operator, worth at most about one more GMRES
     # iteration, and a set-up costs about 17 (docs/validation.md#pressure-solve).
     ROW_CHANGES = 4
+    # What a set-up costs in GMRES iterations (18 at dx = 0.0065 and 0.01 m in the breakwater): a hierarchy is
+    # rebuilt once the solves since its set-up took that many iterations more than the first solves after it.
+    SETUP_ITERATIONS = 17
 
     def __init__(self, rtol: float, max_it: int, reuse_setup: int, comm=None) -> None:
         self.comm = PETSc.Comm(comm) if comm is not None else PETSc.COMM_WORLD
@@ -109,11 +112,11 @@ class PressureSolver:
         # than ROW_CHANGES rows changed between a Dirichlet row (P = 0) and a PPE row since the last rebuild (the
         # old hierarchy then holds an identity where the matrix has a Laplacian, or the reverse: a stale hierarchy
         # took 60 iterations where a fresh one takes 7 in the dam break; docs/validation.md), when the iterations
-        # grow past twice those right after the last rebuild, or when a solve fails.
+        # lost to its age reach SETUP_ITERATIONS, or when a solve fails.
         self.reuse_setup = max(int(reuse_setup), 1)
         self._since_setup = 0
-        self._setup_iterations = 0
-        self._last_iterations = 0
+        self._base = [None, None]  # iterations of each kind of solve (first, follower) right after the set-up
+        self._excess = 0  # iterations beyond those since the set-up
         self._setup_fixed: np.ndarray | None = None  # the Dirichlet rows at the last rebuild
         self._fixed: np.ndarray | None = None  # those of the current solve
         self._stale: str | None = None  # a reason the hierarchy is stale whatever the rows ("renumbered", "follower")
@@ -168,8 +171,10 @@ class PressureSolver:
                 raise self._failure() from None
         result = x.array.copy()
         stats = SolveStats(self.ksp.getIterationNumber(), self.ksp.getResidualNorm(), setup, solve, matrix_seconds)
-        if not follow:
-            self._last_iterations = stats.iterations
+        kind = int(follow)
+        if self._base[kind] is None:
+            self._base[kind] = stats.iterations
+        self._excess += max(stats.iterations - self._base[kind], 0)
         b.destroy()
         x.destroy()
         return result, stats
@@ -186,7 +191,7 @@ class PressureSolver:
             return "interval"
         if self._rows_changed(fixed):
             return "dirichlet_rows"
-        if self._last_iterations > max(2 * self._setup_iterations, self._setup_iterations + 3):
+        if self._excess >= self.SETUP_ITERATIONS:
             return "iterations"
         return None
 
@@ -234,7 +239,8 @@ class PressureSolver:
             raise _NotConverged()
         if rebuild and not follow:
             self._since_setup = 0
-            self._setup_iterations = self.ksp.getIterationNumber()
+            self._base = [None, None]
+            self._excess = 0
             self._setup_fixed = None if self._fixed is None else self._fixed.copy()
             self._stale = None
         if rebuild and follow:
