@@ -33,7 +33,7 @@ def profile(directory: Path, section: str, time: float) -> dict[str, np.ndarray]
 
 
 def gauges(directory: Path) -> dict[str, np.ndarray]:
-    return read_table(directory / "gauges.csv")
+    return read_table(directory / "gauges.csv", required=True)
 
 
 def _summary(directory: Path) -> dict:

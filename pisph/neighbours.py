@@ -121,8 +121,8 @@ def _within(offsets, indices, x, z, r2):
 
 def within(nl: NeighbourList, x: np.ndarray, z: np.ndarray, radius: float) -> NeighbourList:
     """The pairs of `nl` closer than `radius` at positions (x, z), in the list's order (the loops' sums then
-    add the same terms in the same order: pairs beyond the kernel support contribute exactly 0). `nl` must
-    cover (x, z): every pair closer than `radius` there must be in it (`Projection.cover`)."""
+    add the same terms in the same order: pairs beyond the radius a loop reads contribute exactly 0). `nl`
+    must cover (x, z): every pair closer than `radius` there must be in it (`Projection.cover`)."""
     if radius > nl.radius:
         raise ValueError(f"a list of radius {nl.radius} cannot give the pairs within {radius}")
     offsets, indices = _within(nl.offsets, nl.indices, x, z, float(radius) ** 2)

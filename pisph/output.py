@@ -16,6 +16,8 @@
   (`/instruments/clock`); the windows' particles in `windows.h5` (`/NAME/NNNNNN` a frame, attribute time).
 - `summary.json`: totals at the end (or at the failure, with its message).
 - `run_info.json`: command, scene, versions, rank count, PETSc options.
+
+`read_table` reads the CSV tables back (plots, studies).
 """
 from __future__ import annotations
 
@@ -35,23 +37,6 @@ FIELD_TYPES = {name: dtype for name, (dtype, _) in FIELDS.items()}
 SNAPSHOT_FIELDS = ("x", "z", "u", "w", "p", "rho", "kind", "free_surface", "gid", "zone")
 SERIES_COLUMNS = ("step", "time", "dt", "ppe_solves", "ppe_iterations", "kinetic_energy", "potential_energy",
                   "volume", "max_speed", "front_x", "wall_penetration")
-
-
-def read_table(path: str | Path, text: tuple[str, ...] = ()) -> dict[str, np.ndarray] | None:
-    """The columns of a CSV table a run wrote, by header name: the columns named in `text` as strings (a
-    profile's name), the others as floats; None when the file is missing or has no row."""
-    path = Path(path)
-    if not path.is_file():
-        return None
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    if len(rows) < 2:
-        return None
-    body = np.array(rows[1:], dtype=str)
-    columns = {}
-    for k, name in enumerate(rows[0]):
-        columns[name] = body[:, k] if name in text else body[:, k].astype(float)
-    return columns
 
 
 EARLIER_RUN = ("summary.json", "particles.h5", "run_info.json")  # a folder holding any of these holds a run
@@ -279,3 +264,24 @@ class OutputWriter:
         if self._series is not None:
             self._series.close()
             self._series = None
+
+
+def read_table(path: str | Path, text: tuple[str, ...] = (),
+               required: bool = False) -> dict[str, np.ndarray] | None:
+    """The columns of a CSV table a run wrote, by header name: the columns named in `text` as strings (a
+    profile's name), the others as floats; None when the file is missing or has no row (`required`: a
+    FileNotFoundError naming the file)."""
+    path = Path(path)
+    rows = []
+    if path.is_file():
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    if len(rows) < 2:
+        if required:
+            raise FileNotFoundError(f"{path}: no such table, or no row in it")
+        return None
+    body = np.array(rows[1:], dtype=str)
+    columns = {}
+    for k, name in enumerate(rows[0]):
+        columns[name] = body[:, k] if name in text else body[:, k].astype(float)
+    return columns

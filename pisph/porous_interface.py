@@ -59,7 +59,7 @@ def interface_segments(scene: Scene, is_open) -> np.ndarray:
 
 
 @njit(cache=True)
-def within(x, z, kind, segments, distance):
+def in_band(x, z, kind, segments, distance):
     """Fluid particles closer than `distance` to any segment."""
     n = x.shape[0]
     out = np.zeros(n, np.bool_)
@@ -113,7 +113,7 @@ class InterfaceTreatment:
     def band(self, x: np.ndarray, z: np.ndarray, kind: np.ndarray) -> np.ndarray:
         if self.segments.shape[0] == 0:
             return np.zeros(x.shape[0], np.bool_)
-        return within(x, z, kind, self.segments, self.width)
+        return in_band(x, z, kind, self.segments, self.width)
 
     def smooth(self, nl, x, z, pressure, gx, gz, band, surface, h, kernel, n) -> np.ndarray:
         """The owned particles' pressures with the band's averaged."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from time import perf_counter
 
 import numpy as np
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from .errors import SimulationError
@@ -77,9 +78,9 @@ class PressureSolver:
 
     # A hierarchy stays while at most this many rows, over all ranks, changed between a Dirichlet row and a PPE
     # row since it was built: each is a rank-one change of the operator, worth at most about one more GMRES
-    # iteration, and a set-up costs about 17 (docs/validation.md#pressure-solve).
+    # iteration, and a set-up costs about 17 (docs/validation.md#breakwater).
     ROW_CHANGES = 4
-    # What a set-up costs in GMRES iterations (18 at dx = 0.0065 and 0.01 m in the breakwater): a hierarchy is
+    # What a set-up costs in GMRES iterations (17 at dx = 0.01 m, 18 at 0.0065 m in the breakwater): a hierarchy is
     # rebuilt once the solves since its set-up took that many iterations more than the first solves after it.
     SETUP_ITERATIONS = 17
 
@@ -119,7 +120,8 @@ class PressureSolver:
         self._excess = 0  # iterations beyond those since the set-up
         self._setup_fixed: np.ndarray | None = None  # the Dirichlet rows at the last rebuild
         self._fixed: np.ndarray | None = None  # those of the current solve
-        self._stale: str | None = None  # a reason the hierarchy is stale whatever the rows ("renumbered", "follower")
+        self._stale: str | None = "start"  # a reason the hierarchy is stale whatever the rows ("start", "renumbered",
+        # "follower")
         self.setups: dict[str, int] = {}  # AMG set-ups by reason (`_rebuild_reason`; "retry": after a failure)
 
     def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray,
@@ -129,13 +131,14 @@ class PressureSolver:
         values) with indices of PETSc.IntType and every row sorted (`ppe_assembly.assemble_ppe_blocks`);
         `guess` is the previous pressure; `fixed` marks the Dirichlet rows (P = 0); `follow`: a solve that
         follows the last one with a matrix close to it (the density correction of the same step), which takes
-        the last one's AMG hierarchy and leaves the rebuild record alone. PETSc takes the arrays as they are
+        the last one's AMG hierarchy (its iterations count towards that hierarchy's age, `SETUP_ITERATIONS`). PETSc takes the arrays as they are
         (MatCreateMPIAIJWithSplitArrays; on one rank MatCreateSeqAIJWithArrays, the diagonal block
         alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
         matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
         40 K particles on 2 ranks; splitting global rows afterwards 5-10 ms per solve at 160 K.)"""
         n_local = rhs.shape[0]
-        resized = self.matrix is None or self.matrix.getLocalSize()[0] != n_local
+        # every rank takes the same decisions below (PETSc's reset and hypre's set-up are collective)
+        resized = self._any(self.matrix is None or self.matrix.getLocalSize()[0] != n_local)
         if self.matrix is not None:
             if resized:
                 self.ksp.reset()  # the number of unknowns changed: drop the old preconditioner
@@ -180,13 +183,14 @@ class PressureSolver:
         return result, stats
 
     def _rebuild_reason(self, resized: bool, follow: bool, fixed: np.ndarray | None) -> str | None:
-        """Why this solve builds a new AMG hierarchy (None: it reuses the last one); see `__init__`."""
-        if resized:
-            return "unknowns"
+        """Why this solve builds a new AMG hierarchy (None: it reuses the last one); see `__init__`. The same
+        on every rank: each input is global (`resized`, `_stale`, the iteration counts) or reduced here."""
         if follow:
-            return None
+            return "unknowns" if resized else None
         if self._stale is not None:
             return self._stale
+        if resized:
+            return "unknowns"
         if self._since_setup >= self.reuse_setup:
             return "interval"
         if self._rows_changed(fixed):
@@ -201,11 +205,15 @@ class PressureSolver:
         if fixed is None:
             return False
         if self._setup_fixed is None or self._setup_fixed.shape != fixed.shape:
-            mine = fixed.shape[0] + 1
+            mine = self.ROW_CHANGES + 1
         else:
             mine = int(np.count_nonzero(self._setup_fixed != fixed))
         changed = self.comm.tompi4py().allreduce(mine) if self.comm.getSize() > 1 else mine
         return changed > self.ROW_CHANGES
+
+    def _any(self, flag: bool) -> bool:
+        """Whether `flag` holds on any rank (collective)."""
+        return bool(self.comm.tompi4py().allreduce(int(flag), op=MPI.MAX)) if self.comm.getSize() > 1 else flag
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
@@ -221,11 +229,11 @@ class PressureSolver:
         self.ksp.destroy()
         self.ksp = self._make_ksp()
         self._setup_fixed = None
-        self.invalidate()
+        self.invalidate("start")
 
-    def invalidate(self) -> None:
-        """The unknowns were renumbered: the next solve builds a new preconditioner."""
-        self._stale = "renumbered"
+    def invalidate(self, reason: str = "renumbered") -> None:
+        """The unknowns were renumbered (or the run starts again): the next solve builds a new preconditioner."""
+        self._stale = reason
 
     def _solve(self, b, x, rebuild: bool, follow: bool = False) -> tuple[float, float]:
         self.ksp.getPC().setReusePreconditioner(not rebuild)

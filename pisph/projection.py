@@ -83,8 +83,9 @@ class Projection:
 
     def list_radius(self, max_speed: float, dt: float) -> float:
         """Neighbour-list radius: the support plus twice the distance the fastest particle can travel
-        this step (both ends of a pair move)."""
-        return self.support + 2.2 * (max_speed + self.scene.physics.gravity * dt) * dt + 1e-6 * self.h
+        this step (both ends of a pair move), plus rho*'s solid lift g dt^2 (`advance`)."""
+        g = self.scene.physics.gravity
+        return self.support + 2.2 * (max_speed + g * dt) * dt + g * dt * dt + 1e-6 * self.h
 
     # -- the step ---------------------------------------------------------------------
     def advance(self, p: Particles, n: int, dt: float, max_speed: float) -> NeighbourList:
@@ -102,14 +103,19 @@ class Projection:
         if self.drag is not None:
             u_star, w_star, coefficient = self.porous_drag(p, dt, u_star, w_star, coefficient)
         x_star, z_star = p.x + u_star * dt, p.z + w_star * dt
-        nl = self.cover(nl, anchor, x_star, z_star)
+        # rho* takes a solid lift = g dt^2 further in z (`operators.predicted_density`): a solid above a fluid
+        # particle then counts from up to lift beyond the support
+        lift = self.scene.physics.gravity * dt * dt
+        nl = self.cover(nl, anchor, x_star, z_star, margin=lift)
+        near_star = self.near(nl, x_star, z_star, margin=lift)
         xg, zg = self._positions(p, near_n, anchor, x_star, z_star, u_star, w_star, dt, n)
         nl = self.cover(nl, anchor, xg, zg)
-        near_star = self.near(nl, x_star, z_star)
+        # the positions' lists are shared when the PPE is solved at r_n or r* (the identity tells; a copy would
+        # only cost one more cut)
         near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
             rho_star = operators.predicted_density(near_star.offsets, near_star.indices, x_star, z_star, p.mass,
-                                                   p.kind, self.h, self.kernel, n, self.scene.physics.gravity * dt * dt)
+                                                   p.kind, self.h, self.kernel, n, lift)
             surface = self.free_surface(p, near_star, x_star, z_star, rho_star, n)
             source = self._source(p, near_star, x_star, z_star, u_star, w_star, volume, rho_star, dt, n)
             if self._jump_source:
@@ -140,10 +146,11 @@ class Projection:
             nl = self.cover(nl, anchor, p.x, p.z)
         return nl
 
-    def near(self, nl: NeighbourList, x: np.ndarray, z: np.ndarray) -> NeighbourList:
-        """The pairs of the step's list inside the kernel support at (x, z) (`neighbours.within`)."""
+    def near(self, nl: NeighbourList, x: np.ndarray, z: np.ndarray, margin: float = 0.0) -> NeighbourList:
+        """The pairs of the step's list closer than the kernel support (plus `margin`) at (x, z)
+        (`neighbours.within`); `nl` must cover them (`cover` with the same margin)."""
         with self.timers.stage("neighbours"):
-            return within(nl, x, z, self.support)
+            return within(nl, x, z, self.support + margin)
 
     def predict(self, p: Particles, nl: NeighbourList, n: int, dt: float):
         """u* = u_n + (nu lap u_n + f - g e_z) dt for fluid particles (Eq. 7-9; Eq. 19 with the no-slip
@@ -383,19 +390,20 @@ class Projection:
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo_positions(p.x, p.z, *others)
 
-    def cover(self, nl: NeighbourList, anchor, x, z) -> NeighbourList:
-        """`nl` if it still holds every pair within the support at positions (x, z), else a new list.
+    def cover(self, nl: NeighbourList, anchor, x, z, margin: float = 0.0) -> NeighbourList:
+        """`nl` if it still holds every pair within the support (plus `margin`) at positions (x, z), else a
+        new list.
 
         Every list of a step is built at the step's start positions `anchor` (its radius covers the
         largest displacement from them), so one test, displacement from `anchor`, holds for all of
         them; a list built at (x, z) would not cover later positions counted from `anchor`."""
         moved = float(np.sqrt(np.max((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2))) if x.size else 0.0
         moved = self.decomposition.max(moved)
-        if 2.0 * moved <= nl.radius - self.support:
+        if 2.0 * moved + margin <= nl.radius - self.support:
             return nl
         log.debug("particles moved %.3g, beyond the skin; rebuilding the neighbour list", moved)
         with self.timers.stage("neighbours"):
-            return build_neighbour_list(anchor[0], anchor[1], self.support + 2.2 * moved)
+            return build_neighbour_list(anchor[0], anchor[1], self.support + margin + 2.2 * moved)
 
     def destroy(self) -> None:
         self.solver.destroy()

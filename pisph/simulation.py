@@ -102,7 +102,8 @@ class Simulation:
         """Everything but the particles that the next step reads or the run reports (`checkpoint.py`)."""
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt, "history": self.history,
                 "solves_before": self._solves_before, "initial": self._initial,
-                "projection": (self.projection.solves, self.projection.solve_iterations),
+                "projection": (self.projection.solves, self.projection.solve_iterations,
+                               dict(self.projection.solver.setups)),
                 "next_output": self._next_output, "last_snapshot": self._last_snapshot,
                 "next_checkpoint": self._next_checkpoint,
                 "decomposition": {"moved": self.decomposition.moved, "rebalances": self.decomposition.rebalances},
@@ -121,7 +122,8 @@ class Simulation:
         self.time, self.step_count, self.dt = state["time"], state["step_count"], state["dt"]
         self.history = state["history"]
         self._solves_before, self._initial = state["solves_before"], state["initial"]
-        self.projection.solves, self.projection.solve_iterations = state["projection"]
+        self.projection.solves, self.projection.solve_iterations, setups = state["projection"]
+        self.projection.solver.setups = dict(setups)
         self._next_output, self._last_snapshot = state["next_output"], state["last_snapshot"]
         self._next_checkpoint = state["next_checkpoint"]
         for body, saved in zip(self.bodies, state["bodies"]):
@@ -285,6 +287,7 @@ class Simulation:
 
     # -- stages and checks -----------------------------------------------------------
     def _shift(self, nl: NeighbourList, dt: float) -> None:
+        # nl is the step's list with its skin: for shifting's one loop a cut to the support costs what it saves
         p, sc, n, scheme = self.particles, self.scene, self.n_owned, self.scheme
         with self.timers.stage("operators"):
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,

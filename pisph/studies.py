@@ -137,7 +137,7 @@ def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
     result = {"distance_m": DISTANCES.tolist(), "runs": {}}
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4))
     for run in runs:
-        envelope = read_table(out / run.label / "crest_envelope.csv")
+        envelope = read_table(out / run.label / "crest_envelope.csv", required=True)
         H_i = float(np.interp(start, envelope["x"], envelope["eta_max"]))
         ratio = np.interp(start + DISTANCES, envelope["x"], envelope["eta_max"]) / H_i
         theory = packwood_peregrine(DISTANCES, H_i, h0, h_p, zone.K_p, scene.physics.nu, scene.physics.gravity)
@@ -148,7 +148,7 @@ def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
         pairs = result["runs"][run.label]["pressure_pairs"] = {}
         if not (out / run.label / "probes.csv").is_file():
             continue
-        probes = read_table(out / run.label / "probes.csv")
+        probes = read_table(out / run.label / "probes.csv", required=True)
         for above, below in (("P1", "P2"), ("P3", "P4"), ("P5", "P6")):
             a, b = probes[f"{above}_p_dynamic"][1:], probes[f"{below}_p_dynamic"][1:]  # t = 0 has no pressure yet
             pairs[f"{above}/{below}"] = {"max_dynamic_Pa": float(np.nanmax(np.abs(a))),

@@ -58,7 +58,7 @@ def _porous_bed_error(directory: Path) -> float:
     scene = load_case("porous_bed")
     zone = scene.porous.zones[0]
     x0, _, z0, z1 = zone.bounds()
-    envelope = read_table(directory / "crest_envelope.csv")
+    envelope = read_table(directory / "crest_envelope.csv", required=True)
     H_i = float(np.interp(x0, envelope["x"], envelope["eta_max"]))
     ratio = np.interp(x0 + DISTANCES, envelope["x"], envelope["eta_max"]) / H_i
     theory = packwood_peregrine(DISTANCES, H_i, scene.water_level - z1, z1 - z0, zone.K_p, scene.physics.nu,

@@ -90,3 +90,52 @@ def test_dam_break_iterations_stay_flat_through_the_impact():
     sim.close()
     late = [row for row in sim.history if row["time"] > 0.2]
     assert sum(r["ppe_iterations"] for r in late) / sum(r["ppe_solves"] for r in late) < 10
+
+
+def _laplacian(n: int, fixed: np.ndarray):
+    """A 1-D Poisson matrix of n rows, Dirichlet (identity) rows where `fixed`, as the solver's diagonal
+    block (every row sorted, PETSc's index type)."""
+    from pisph.pressure_solve import INDEX_SAMPLE
+    indptr, columns, values = [0], [], []
+    for i in range(n):
+        if fixed[i]:
+            columns.append(i), values.append(1.0)
+        else:
+            for j, v in ((i - 1, -1.0), (i, 2.0), (i + 1, -1.0)):
+                if 0 <= j < n:
+                    columns.append(j), values.append(v)
+        indptr.append(len(columns))
+    dtype = INDEX_SAMPLE.dtype
+    return np.array(indptr, dtype), np.array(columns, dtype), np.array(values)
+
+
+def test_the_amg_hierarchy_is_rebuilt_for_the_reasons_it_gives():
+    # One rank, a 1-D Laplacian: the first solve builds the hierarchy ("start"); the same matrix again
+    # reuses it; a follower solve never builds; a few Dirichlet rows changed (ROW_CHANGES or fewer) keep it,
+    # more rebuild it ("dirichlet_rows"); renumbered unknowns and a new number of unknowns rebuild it.
+    from pisph.pressure_solve import PressureSolver
+    solver = PressureSolver(rtol=1e-10, max_it=200, reuse_setup=1000)
+    n = 200
+    fixed = np.zeros(n, bool)
+    fixed[[0, -1]] = True
+
+    def solve(fixed, follow=False, size=n):
+        diagonal = _laplacian(size, fixed)
+        solver.solve(diagonal, None, np.ones(size), np.zeros(size), fixed=fixed, follow=follow)
+        return dict(solver.setups)
+
+    assert solve(fixed) == {"start": 1}
+    assert solve(fixed) == {"start": 1}
+    assert solve(fixed, follow=True) == {"start": 1}
+    few = fixed.copy()
+    few[1:1 + PressureSolver.ROW_CHANGES] = True
+    assert solve(few) == {"start": 1}
+    many = fixed.copy()
+    many[1:2 + PressureSolver.ROW_CHANGES] = True
+    assert solve(many) == {"start": 1, "dirichlet_rows": 1}
+    solver.invalidate()
+    assert solve(many) == {"start": 1, "dirichlet_rows": 1, "renumbered": 1}
+    smaller = many[:-10].copy()
+    smaller[-1] = True
+    assert solve(smaller, size=n - 10)["unknowns"] == 1
+    solver.destroy()
