@@ -149,11 +149,13 @@ class Decomposition:
         return owned
 
     def migrate(self, owned: Particles, max_hops: int = 1) -> Particles:
-        """Particles that left the slab by more than `self.band` go to their new owner (owned
-        particles only in, out); in a periodic domain, x is first wrapped into [0, period).
+        """Once any particle has left its slab by more than `self.band`, every particle outside its slab goes
+        to its owner (owned particles only in, out); in a periodic domain, x is first wrapped into [0, period).
 
-        The band keeps a particle jittering about a cut on one rank: every migration renumbers the
-        unknowns and costs a new AMG set-up. Halos are `band` wider to match."""
+        Every migration renumbers the unknowns and costs a new AMG set-up: the band keeps a particle jittering
+        about a cut on one rank, and migrating everyone past a cut at once, not only the one past the band,
+        lets a flow across a cut (a wave passing) migrate once per band's travel instead of every step. Halos
+        are `band` wider to match."""
         self.moved = False
         if self.period:
             np.mod(owned.x, self.period, out=owned.x)
@@ -162,16 +164,15 @@ class Decomposition:
             return owned
         for _ in range(max_hops):
             lo, hi = self.cuts[self.rank], self.cuts[self.rank + 1]
-            inside = (owned.x >= lo - self.band) & (owned.x < hi + self.band)
-            owner = np.where(inside, self.rank, np.searchsorted(self.cuts, owned.x, side="right") - 1)
+            beyond = (owned.x < lo - self.band) | (owned.x >= hi + self.band)
+            if self.comm.allreduce(int(beyond.any()), op=MPI.MAX) == 0:
+                break
+            owner = np.searchsorted(self.cuts, owned.x, side="right") - 1
             if self.period:  # the short way round the ring
                 ahead = (owner - self.rank) % self.size
                 go_left, go_right = ahead > self.size // 2, (ahead > 0) & (ahead <= self.size // 2)
             else:
                 go_left, go_right = owner < self.rank, owner > self.rank
-            moving = self.comm.allreduce(int(go_left.sum() + go_right.sum()), op=MPI.SUM)
-            if moving == 0:
-                break
             self.moved = True
             stay = owned.take(~(go_left | go_right))
             from_right = self._shift(owned.take(go_left), LEFT)
