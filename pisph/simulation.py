@@ -19,7 +19,7 @@ from .bodies import moving_bodies
 from .damping import DampingZone
 from .decomposition import Decomposition
 from .diagnostics import fluid_diagnostics
-from .errors import SimulationError
+from .errors import SceneError, SimulationError
 from .geometry import build_particles
 from .instruments import InstrumentSet
 from .neighbours import NeighbourList
@@ -92,7 +92,11 @@ class Simulation:
         """The run in `directory` continued from its checkpoint (`checkpoint.py`), writing on into it."""
         from . import checkpoint
         sim = cls(scene, output_dir=None, comm=comm)
-        particles, cuts, state = checkpoint.read(Path(directory), scene, sim.decomposition)
+        try:
+            particles, cuts, state = checkpoint.read(Path(directory), scene, sim.decomposition)
+        except SceneError:
+            sim.close()
+            raise
         sim.restore(particles, cuts, state)
         sim.output = OutputWriter(directory, sim.decomposition, overwrite=True, resume=state["output"])
         sim.output.rewrite_series(sim.history)

@@ -3,8 +3,9 @@
     python -m pisph study NAME [--out DIR]          (default out/study_NAME; any number of ranks)
 
 Each run goes to DIR/<label>; a run whose summary.json says it reached its t_end without a failure is
-not run again, so a study that was stopped resumes. Rank 0 then writes the study's tables (Markdown
-and JSON) and plots in DIR.
+not run again, so a study that was stopped resumes; a run stopped part way goes on from its last
+checkpoint (every CHECKPOINT_INTERVAL simulated seconds, unless its scene sets its own). Rank 0 then
+writes the study's tables (Markdown and JSON) and plots in DIR.
 
 - `porous_bed`: Case I (METHOD section 5) with the interface treatment and without, and over an
   impermeable floor (the numerics' own decay); the crest height H/H_i along the bed against Packwood &
@@ -36,6 +37,8 @@ from .errors import SceneError, SimulationError
 from .output import read_table
 
 log = logging.getLogger(__name__)
+
+CHECKPOINT_INTERVAL = 0.5  # simulated seconds between a study run's checkpoints (a breakwater at 3.5 mm: 5 minutes)
 
 
 def validation_dir() -> Path:
@@ -88,10 +91,15 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
         if comm.bcast(_finished(directory) if comm.rank == 0 else None, root=0):
             log.info("%s: %s is done, not run again", name, directory)
             continue
-        # a folder that holds a run that did not finish is run again from the start
         scene = load_case(run.case, **run.overrides)
-        sim = Simulation(scene, output_dir=directory, comm=comm, overwrite=True)
-        log.info("%s: running %s into %s", name, run.label, directory)
+        if scene.output.checkpoint_interval == 0 and scene.output.checkpoint_wall == 0:
+            scene = load_case(run.case, **run.overrides, **{"output.checkpoint_interval": CHECKPOINT_INTERVAL})
+        sim = _resumed(scene, directory, comm)
+        if sim is None:  # a folder that holds a run that did not finish, with no checkpoint, is run from the start
+            sim = Simulation(scene, output_dir=directory, comm=comm, overwrite=True)
+            log.info("%s: running %s into %s", name, run.label, directory)
+        else:
+            log.info("%s: %s goes on from its checkpoint at t = %.6g s", name, run.label, sim.time)
         progress = Progress(scene.t_end, comm.rank)
         try:
             sim.run(progress=progress)
@@ -108,6 +116,20 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
             progress.close()
             sim.close()
     return study.report(out, study.runs) if comm.rank == 0 else []
+
+
+def _resumed(scene, directory: Path, comm):
+    """The run in `directory` continued from its checkpoint, or None when it has none or the checkpoint is of
+    another scene (then the run starts again; the reason is logged)."""
+    from . import checkpoint
+    from .simulation import Simulation
+    if not comm.bcast((directory / checkpoint.FILENAME).is_file() if comm.rank == 0 else None, root=0):
+        return None
+    try:
+        return Simulation.restart(scene, directory, comm=comm)
+    except SceneError as exc:
+        log.warning("%s: not continued from its checkpoint (%s); run from the start", directory, exc)
+        return None
 
 
 # -- porous_bed ---------------------------------------------------------------------------------------

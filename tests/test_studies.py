@@ -1,5 +1,6 @@
 """Studies (`pisph.studies`): a failed run of a study that records failures is a result, not its end."""
 import json
+import re
 
 import pytest
 
@@ -37,3 +38,37 @@ def test_every_study_run_builds():
         for run in study.runs:
             scene = load_case(run.case, **run.overrides)
             assert len(build_particles(scene)) > 0, (name, run.label)
+
+
+def test_a_run_stopped_part_way_goes_on_from_its_checkpoint(tmp_path, monkeypatch, caplog):
+    # A study run stopped after its first checkpoint (t = 0.05 s of 0.1 s) goes on from it when the study is
+    # run again, and ends as the uninterrupted run does (a restart on the same ranks repeats it bit for bit,
+    # checkpoint.py): the same steps, the same final volume and largest kinetic energy.
+    import pisph
+    monkeypatch.setattr(studies, "CHECKPOINT_INTERVAL", 0.05)
+    run = studies.Run("r", "dam_break", {"t_end": 0.1, "dx": 0.0146})
+    monkeypatch.setitem(studies.STUDIES, "short", studies.Study((run,), lambda out, runs: []))
+    studies.run_study("short", tmp_path / "whole")
+    whole = json.loads((tmp_path / "whole" / "r" / "summary.json").read_text())
+    scene = pisph.load_case("dam_break", t_end=0.1, dx=0.0146, **{"output.checkpoint_interval": 0.05})
+    sim = pisph.Simulation(scene, output_dir=tmp_path / "stopped" / "r")
+
+    class Stop(Exception):
+        pass
+
+    class Kill:  # stops the run at t = 0.07 s as a kill would (its t_end, which sets the steps, stays 0.1 s)
+        def update(self, time, *args):
+            if time > 0.07:
+                raise Stop()
+    with pytest.raises(Stop):
+        sim.run(progress=Kill())
+    sim.close()
+    assert not studies._finished(tmp_path / "stopped" / "r")
+    with caplog.at_level("INFO", logger="pisph.studies"):
+        studies.run_study("short", tmp_path / "stopped")
+    # not run again from the start: from the checkpoint at the first step past 0.05 s
+    assert re.search(r"r goes on from its checkpoint at t = 0\.0[56]", caplog.text), caplog.text
+    resumed = json.loads((tmp_path / "stopped" / "r" / "summary.json").read_text())
+    assert resumed["time"] == pytest.approx(0.1)
+    for key in ("steps", "volume_final", "max_kinetic_energy"):
+        assert resumed[key] == whole[key], key
