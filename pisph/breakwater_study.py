@@ -90,15 +90,20 @@ def convergence_report(out: Path, runs) -> list[Path]:
     fig.savefig(figure, dpi=110)
     plt.close(fig)
     pairs = [f"{a:g} / {b:g}" for a, b in zip(dxs[:-1], dxs[1:])]
-    result = {"dx_m": dxs, "pairs": pairs, "rms_differences": quantities, "observed_order": {},
+    triples = [f"{a:g} / {b:g} / {c:g}" for a, b, c in zip(dxs[:-2], dxs[1:-1], dxs[2:])]
+    result = {"dx_m": dxs, "pairs": pairs, "triples": triples, "rms_differences": quantities, "observed_order": {},
               "wall_seconds": {r.label: _summary(d)["wall_seconds"] for r, d in zip(runs, dirs)}}
     lines = ["# breakwater-convergence", "", f"RMS differences between successive resolutions (profiles at "
-             f"t = {CONVERGENCE_TIME} s on the case clock; gauges over the run) and the observed order.", "",
-             "| quantity | " + " | ".join(pairs) + " | observed order |", "|---|" + "---|" * (len(pairs) + 1)]
+             f"t = {CONVERGENCE_TIME} s on the case clock; gauges over the run) and the order observed over each "
+             "three successive resolutions (- where the differences do not shrink).", "",
+             "| quantity | " + " | ".join(pairs + [f"order {t}" for t in triples]) + " |",
+             "|---|" + "---|" * (len(pairs) + len(triples))]
     for name, diffs in quantities.items():
-        p = observed_order(tuple(dxs), diffs[0], diffs[1]) if len(dxs) == 3 else None
-        result["observed_order"][name] = p
-        lines.append(f"| {name} | " + " | ".join(f"{d:.4g}" for d in diffs) + f" | {'-' if p is None else f'{p:.2f}'} |")
+        orders = [observed_order((dxs[k], dxs[k + 1], dxs[k + 2]), diffs[k], diffs[k + 1])
+                  for k in range(len(triples))]
+        result["observed_order"][name] = orders
+        lines.append(f"| {name} | " + " | ".join([f"{d:.4g}" for d in diffs] +
+                                                 ["-" if p is None else f"{p:.2f}" for p in orders]) + " |")
     lines += ["", "| run | dx [m] | wall [s] |", "|---|---|---|"]
     lines += [f"| {r.label} | {dx:g} | {result['wall_seconds'][r.label]:.0f} |" for r, dx in zip(runs, dxs)]
     table = out / "breakwater_convergence.md"

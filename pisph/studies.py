@@ -321,7 +321,7 @@ STUDIES: dict[str, Study] = {
     "porous_bed-convergence": Study(tuple(Run(f"dx{dx:g}", "porous_bed", porous_bed_at(dx)) for dx in (0.08, 0.04, 0.02)),
                                     _porous_bed_convergence_report),
     "breakwater-convergence": Study(tuple(Run(f"dx{dx:g}", "breakwater", breakwater_at(dx))
-                                          for dx in (0.0065, 0.005, 0.0035)),
+                                          for dx in (0.01, 0.0065, 0.005, 0.0035)),
                                     _breakwater_convergence),
     "breakwater-interface": Study((Run("interface_on", "breakwater"),
                                    Run("interface_off", "breakwater", {"porous.interface_treatment": False})),

@@ -158,10 +158,11 @@ def test_convergence_report_finds_the_order_of_a_known_error(tmp_path):
         _fake_run(tmp_path / run.label, 2.0 * dx ** 2, wall=1.0 / dx)
     convergence_report(tmp_path, runs)
     result = json.loads((tmp_path / "breakwater_convergence.json").read_text())
-    for name, order in result["observed_order"].items():
-        assert order == pytest.approx(2.0, abs=1e-3), name
-        coarse, fine = result["rms_differences"][name]
-        assert fine < coarse
+    assert len(result["triples"]) == len(runs) - 2 >= 2
+    for name, orders in result["observed_order"].items():
+        assert orders == pytest.approx([2.0] * (len(runs) - 2), abs=1e-3), name
+        differences = result["rms_differences"][name]
+        assert all(fine < coarse for coarse, fine in zip(differences[:-1], differences[1:]))
 
 
 def test_tradeoff_report_picks_the_least_error_inside_each_budget(tmp_path):
