@@ -120,8 +120,8 @@ class PressureSolver:
         self._excess = 0  # iterations beyond those since the set-up
         self._setup_fixed: np.ndarray | None = None  # the Dirichlet rows at the last rebuild
         self._fixed: np.ndarray | None = None  # those of the current solve
-        self._stale: str | None = "start"  # a reason the hierarchy is stale whatever the rows ("start", "renumbered",
-        # "follower")
+        # a reason the hierarchy is stale whatever the rows: "start", "renumbered", "follower"
+        self._stale: str | None = "start"
         self.setups: dict[str, int] = {}  # AMG set-ups by reason (`_rebuild_reason`; "retry": after a failure)
 
     def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray,
@@ -131,9 +131,9 @@ class PressureSolver:
         values) with indices of PETSc.IntType and every row sorted (`ppe_assembly.assemble_ppe_blocks`);
         `guess` is the previous pressure; `fixed` marks the Dirichlet rows (P = 0); `follow`: a solve that
         follows the last one with a matrix close to it (the density correction of the same step), which takes
-        the last one's AMG hierarchy (its iterations count towards that hierarchy's age, `SETUP_ITERATIONS`). PETSc takes the arrays as they are
-        (MatCreateMPIAIJWithSplitArrays; on one rank MatCreateSeqAIJWithArrays, the diagonal block
-        alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
+        the last one's AMG hierarchy (its iterations count towards that hierarchy's age, `SETUP_ITERATIONS`).
+        PETSc takes the arrays as they are (MatCreateMPIAIJWithSplitArrays; on one rank
+        MatCreateSeqAIJWithArrays, the diagonal block alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
         matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
         40 K particles on 2 ranks; splitting global rows afterwards 5-10 ms per solve at 160 K.)"""
         n_local = rhs.shape[0]

@@ -26,7 +26,7 @@ import json
 import logging
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -93,7 +93,7 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
             continue
         scene = load_case(run.case, **run.overrides)
         if scene.output.checkpoint_interval == 0 and scene.output.checkpoint_wall == 0:
-            scene = load_case(run.case, **run.overrides, **{"output.checkpoint_interval": CHECKPOINT_INTERVAL})
+            scene = replace(scene, output=replace(scene.output, checkpoint_interval=CHECKPOINT_INTERVAL))
         sim = _resumed(scene, directory, comm)
         if sim is None:  # a folder that holds a run that did not finish, with no checkpoint, is run from the start
             sim = Simulation(scene, output_dir=directory, comm=comm, overwrite=True)
