@@ -95,7 +95,8 @@ def convergence_report(out: Path, runs) -> list[Path]:
               "wall_seconds": {r.label: _summary(d)["wall_seconds"] for r, d in zip(runs, dirs)}}
     lines = ["# breakwater-convergence", "", f"RMS differences between successive resolutions (profiles at "
              f"t = {CONVERGENCE_TIME} s on the case clock; gauges over the run) and the order observed over each "
-             "three successive resolutions (- where the differences do not shrink).", "",
+             "three successive resolutions (- where no order above 0 fits: the differences grow, or shrink by less "
+             "than ln(dx1/dx2) / ln(dx2/dx3), what any order gives as it tends to 0).", "",
              "| quantity | " + " | ".join(pairs + [f"order {t}" for t in triples]) + " |",
              "|---|" + "---|" * (len(pairs) + len(triples))]
     for name, diffs in quantities.items():
