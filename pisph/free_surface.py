@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .kernels import kernel_derivative
 from .operators import symmetric_eigenvalues

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .errors import SceneError
 from .kernels import SUPPORT_RADIUS, kernel_id, kernel_value

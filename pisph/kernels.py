@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import njit
 
 CUBIC_SPLINE = 0
 WENDLAND_C2 = 1

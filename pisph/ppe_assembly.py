@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .kernels import kernel_derivative, kernel_value
 from .operators import _floored_inverse
