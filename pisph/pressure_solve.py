@@ -34,7 +34,9 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_coarsen_type": "HMIS",
     "pc_hypre_boomeramg_interp_type": "ext+i",
     "pc_hypre_boomeramg_P_max": "4",
-    "pc_hypre_boomeramg_truncfactor": "0.0",
+    # Interpolation weights below 0.3 of a row's largest dropped (after P_max): the set-up about a fifth cheaper,
+    # the same GMRES iterations in the breakwater, the dam break and the flume (docs/validation.md).
+    "pc_hypre_boomeramg_truncfactor": "0.3",
     "pc_hypre_boomeramg_agg_nl": "0",
     "pc_hypre_boomeramg_strong_threshold": "0.25",
     "pc_hypre_boomeramg_max_row_sum": "0.9",
