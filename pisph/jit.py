@@ -6,7 +6,7 @@
 
 Each changes a result by round-off only. Not `nnan` / `ninf` (a blow-up's NaN must reach the state check,
 `Simulation._check_state`), not `reassoc` (sums keep their order), not `afn` (no approximate sqrt). What the
-licences save is in docs/validation.md (the pressure solve's section on the step's cost).
+licences save is in docs/validation.md#breakwater.
 """
 from __future__ import annotations
 
