@@ -23,8 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .jit import njit
 
+from .jit import njit
 from .kernels import kernel_derivative
 from .operators import symmetric_eigenvalues
 from .particles import FLUID

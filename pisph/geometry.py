@@ -21,9 +21,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .jit import njit
 
 from .errors import SceneError
+from .jit import njit
 from .kernels import SUPPORT_RADIUS, kernel_id, kernel_value
 from .particles import ABSORBER, DUMMY, FLUID, PADDLE, WALL, Particles
 from .scene import Region, Scene

@@ -41,8 +41,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .jit import njit
 
+from .jit import njit
 from .kernels import kernel_derivative, kernel_value
 from .operators import _floored_inverse
 from .particles import FLUID

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .jit import njit
 
+from .jit import njit
 from .kernels import kernel_derivative, kernel_value
 from .particles import FLUID
 

@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .jit import njit
 
+from .jit import njit
 from .kernels import kernel_value
 from .operators import fluid_velocity_sums
 from .particles import FLUID
