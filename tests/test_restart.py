@@ -11,7 +11,9 @@ import pytest
 
 from test_parallel import ENV, ROOT, _mpirun
 
-CASE = ("solitary_flat", "t_end=0.5", "dx=0.01", "output.checkpoint_interval=0.2", "output.interval=0.1")
+# t_end: long enough past the first checkpoint (0.2 s) that the run is still going when it is killed a second
+# later (at 0.5 s a faster machine finished it within that second)
+CASE = ("solitary_flat", "t_end=1.0", "dx=0.01", "output.checkpoint_interval=0.2", "output.interval=0.1")
 
 
 def _gauges(directory):
