@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import collections
 import importlib
+import pkgutil
 import json
 import os
 import platform
@@ -23,15 +24,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-MODULES = ("operators", "free_surface", "wall_pressure", "ppe_assembly", "neighbours", "shifting", "porous_interface",
-           "porous_drag", "projection", "simulation", "decomposition", "bodies", "instruments", "particles", "damping",
-           "porous", "interpolation")
 
 
 def _wrap_compiled(totals: collections.Counter, calls: collections.Counter) -> None:
-    """Replace every numba dispatcher that pisph's modules reach by name with a timed call (after the loops are
+    """Replace every numba dispatcher that any pisph module reaches by name with a timed call (after the loops are
     compiled: a loop compiled later would find a Python function where it calls another loop)."""
     import numba
+    import pisph
     wrapped = {}
 
     def timed(function):
@@ -47,7 +46,8 @@ def _wrap_compiled(totals: collections.Counter, calls: collections.Counter) -> N
             wrapped[id(function)] = call
         return wrapped[id(function)]
 
-    for module in (importlib.import_module(f"pisph.{name}") for name in MODULES):
+    names = [info.name for info in pkgutil.iter_modules(pisph.__path__) if info.name != "__main__"]
+    for module in (importlib.import_module(f"pisph.{name}") for name in names):
         for key, value in list(vars(module).items()):
             if isinstance(value, numba.core.registry.CPUDispatcher):
                 setattr(module, key, timed(value))
