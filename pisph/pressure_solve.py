@@ -109,7 +109,8 @@ class PressureSolver:
         self.ksp = self._make_ksp()
         self.matrix = None
         self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
-        self.rtol = self.ksp.getTolerances()[0]
+        self.rtol = self.ksp.getTolerances()[0]  # the scene's, or the command line's
+        self._rtol = self.rtol  # the present solve's
         # The AMG hierarchy of one step preconditions the next ones well (particles move little): it is rebuilt
         # every `reuse_setup` solves (`solver.amg_reuse`), when the unknowns change or are renumbered, when more
         # than ROW_CHANGES rows changed between a Dirichlet row (P = 0) and a PPE row since the last rebuild (the
@@ -127,13 +128,15 @@ class PressureSolver:
         self.setups: dict[str, int] = {}  # AMG set-ups by reason (`_rebuild_reason`; "retry": after a failure)
 
     def solve(self, diagonal: tuple, off: tuple, rhs: np.ndarray, guess: np.ndarray,
-              fixed: np.ndarray | None = None, follow: bool = False) -> tuple[np.ndarray, SolveStats]:
+              fixed: np.ndarray | None = None, follow: bool = False,
+              rtol: float | None = None) -> tuple[np.ndarray, SolveStats]:
         """Solve A p = rhs for this rank's rows, given as PETSc's two blocks: the diagonal block (columns
         local to this rank's rows) and the off-diagonal block (global columns), each (indptr, columns,
         values) with indices of PETSc.IntType and every row sorted (`ppe_assembly.assemble_ppe_blocks`);
         `guess` is the previous pressure; `fixed` marks the Dirichlet rows (P = 0); `follow`: a solve that
         follows the last one with a matrix close to it (the density correction of the same step), which takes
-        the last one's AMG hierarchy (its iterations count towards that hierarchy's age, `SETUP_ITERATIONS`).
+        the last one's AMG hierarchy (its iterations count towards that hierarchy's age, `SETUP_ITERATIONS`);
+        `rtol`: this solve's relative tolerance, if not the solver's.
         PETSc takes the arrays as they are (MatCreateMPIAIJWithSplitArrays; on one rank
         MatCreateSeqAIJWithArrays, the diagonal block alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
         matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
@@ -155,6 +158,7 @@ class PressureSolver:
         x = self.matrix.createVecRight()
         x.array[:] = guess
         self._fixed = fixed
+        self._rtol = self.rtol if rtol is None else rtol
         reason = self._rebuild_reason(resized, follow, fixed)
         rebuild = reason is not None
         if rebuild:
@@ -239,6 +243,7 @@ class PressureSolver:
 
     def _solve(self, b, x, rebuild: bool, follow: bool = False) -> tuple[float, float]:
         self.ksp.getPC().setReusePreconditioner(not rebuild)
+        self.ksp.setTolerances(rtol=self._rtol)
         t0 = perf_counter()
         self.ksp.setOperators(self.matrix)
         self.ksp.setUp()
@@ -263,7 +268,7 @@ class PressureSolver:
         return SimulationError(
             f"pressure Poisson solve did not converge (KSP reason {self.ksp.getConvergedReason()}, "
             f"{self.ksp.getIterationNumber()} iterations, residual {self.ksp.getResidualNorm():.3e}, "
-            f"rtol {self.rtol:g})")
+            f"rtol {self._rtol:g})")
 
     def destroy(self) -> None:
         if self.matrix is not None:

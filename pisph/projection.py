@@ -298,8 +298,8 @@ class Projection:
 
     def correct_density(self, p: Particles, nl: NeighbourList, n: int, dt: float, surface, volume, coefficient):
         """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho0 - rho_{n+1})/(rho0
-        dt^2), r_{n+1} -= c grad(Q) dt^2. The density error then costs no kinetic energy. Zero-gradient walls:
-        the correction moves particles, it carries no gravity or impact."""
+        dt^2), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's correction_rtol. The density error then costs no
+        kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact."""
         rho0 = self.scene.physics.rho0
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
@@ -311,7 +311,7 @@ class Projection:
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
                                                      np.zeros(len(p)))
         q = self._solve(p, nl, p.x, p.z, volume, coefficient, surface, source, weight_sum, wall_constant, None, n,
-                        follow=True)
+                        follow=True, rtol=self.scheme.correction_rtol)
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, p.x, p.z, p.kind, q, weight_sum, wall_constant, self.h,
                                       self.kernel)
@@ -344,10 +344,10 @@ class Projection:
         return source
 
     def _solve(self, p, nl, x, z, volume, coefficient, surface, source, weight_sum, wall_constant, guess, n,
-               follow: bool = False) -> np.ndarray:
+               follow: bool = False, rtol: float | None = None) -> np.ndarray:
         """Assemble and solve the PPE for the owned fluid particles; pressure of the owned and halo
         fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). `follow`: the density
-        correction, solved with the step's AMG hierarchy (`PressureSolver.solve`)."""
+        correction, solved with the step's AMG hierarchy (`PressureSolver.solve`) to `rtol` (None: the PPE's)."""
         total = len(p)
         with self.timers.stage("ppe_assembly"):
             unknown = np.flatnonzero(p.kind[:n] == FLUID)
@@ -360,7 +360,7 @@ class Projection:
                                                      surface, row_of, weight_sum, wall_constant, source, unknown,
                                                      self.h, self.kernel, self._moment_floor, offset, INDEX_SAMPLE)
         initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
-        solution, stats = self.solver.solve(diagonal, off, rhs, initial, fixed=surface[unknown], follow=follow)
+        solution, stats = self.solver.solve(diagonal, off, rhs, initial, fixed=surface[unknown], follow=follow, rtol=rtol)
         self.timers.add("ppe_assembly", stats.matrix_seconds)
         self.timers.add("amg_setup", stats.setup_seconds)
         self.timers.add("krylov_solve", stats.solve_seconds)

@@ -166,6 +166,7 @@ class Solver:
     the scene's scheme does not read is refused (`schemes.Scheme.tuned`)."""
 
     ksp_rtol: float | None = None
+    correction_rtol: float | None = None
     ksp_max_it: int | None = None
     amg_reuse: int | None = None
     free_surface_ratio: float | None = None

@@ -37,6 +37,7 @@ POSITION_UPDATES = ("trapezoid", "projected")
 # Tuning values: name -> (what it is, check). A scheme reads a tuning value when its own value is not None.
 TUNING_DOC = {
     "ksp_rtol": "relative tolerance of the GMRES solve of the PPE",
+    "correction_rtol": "relative tolerance of the density-correction solve (divergence-free schemes)",
     "ksp_max_it": "GMRES iteration limit",
     "amg_reuse": "PPE solves that share one BoomerAMG set-up (`pressure_solve.py`)",
     "free_surface_ratio": "rho*/rho0 below which a particle is a surface particle",
@@ -63,6 +64,7 @@ class Scheme:
     ksp_max_it: int = 500
     amg_reuse: int = 20
     free_surface_ratio: float = 0.95
+    correction_rtol: float | None = None
     density_relaxation: float | None = None
     noise_damping: float | None = None
     shifting_coefficient: float | None = None
@@ -79,6 +81,8 @@ class Scheme:
                 raise SceneError(f"{where}: {key} must be one of {choices}, got {value!r}")
         if (self.density_relaxation is None) != (self.ppe_source != "density_invariant"):
             raise SceneError(f"{where}: density_relaxation goes with ppe_source = 'density_invariant' (and only there)")
+        if (self.correction_rtol is None) != (self.ppe_source != "divergence_free"):
+            raise SceneError(f"{where}: correction_rtol goes with ppe_source = 'divergence_free' (and only there)")
         if (self.noise_damping is None) != (self.operator_positions != "filtered"):
             raise SceneError(f"{where}: noise_damping goes with operator_positions = 'filtered' (and only there)")
         if self.operator_positions != "predicted" and self.position_update != "projected":
@@ -125,6 +129,8 @@ def _check_tuning(scheme: Scheme, where: str) -> None:
             and 1 <= scheme.amg_reuse <= 1000):
         raise SceneError(f"{where}amg_reuse: must be an integer in [1, 1000], got {scheme.amg_reuse!r}")
     _check_range(scheme.free_surface_ratio, 0.5, 1.0, f"{where}free_surface_ratio", open_low=True)
+    if scheme.correction_rtol is not None:
+        _check_range(scheme.correction_rtol, 0.0, 1.0e-1, f"{where}correction_rtol", open_low=True)
     if scheme.density_relaxation is not None:
         _check_range(scheme.density_relaxation, 0.0, 1.0, f"{where}density_relaxation", open_low=True)
     if scheme.noise_damping is not None:
@@ -133,6 +139,13 @@ def _check_tuning(scheme: Scheme, where: str) -> None:
         _check_range(scheme.shifting_coefficient, 0.0, 10.0, f"{where}shifting_coefficient", open_low=True)
         _check_range(scheme.shifting_max_fraction, 0.0, 1.0, f"{where}shifting_max_fraction", open_low=True)
 
+
+# The density correction removes the density error of the step, and what a loose solve leaves of it the next step's
+# correction takes with the rest, so it need not be solved to the pressure's tolerance
+# (tests/test_pressure_solve.py::test_a_loose_density_correction_keeps_the_density). Not looser than 1e-5: round-off
+# then changes its iteration count, and two runs that should agree drift apart behind a wave
+# (tests/test_flume.py::test_two_equivalent_runs_agree_behind_the_wave; docs/validation.md#the-pressure-solve).
+CORRECTION_RTOL = 1.0e-5
 
 GUI2015 = Scheme(
     name="gui2015",
@@ -153,7 +166,7 @@ PISPH = Scheme(
     # tests/test_wave_damping.py), and shifting.
     ppe_source="divergence_free", laplacian="corrected", gradient_floor=0.4, surface_detection="density_or_umbrella",
     operator_positions="filtered", position_update="projected", noise_damping=2.0,
-    shifting_coefficient=2.0, shifting_max_fraction=0.2,
+    shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
 )
 
 IMPACT = Scheme(
@@ -161,7 +174,7 @@ IMPACT = Scheme(
     # For violent flows (impact, run-up): the two-step divergence-free projection, a gradient that never
     # amplifies a truncated support (floor 1.0), no shifting (tests/test_dam_break.py).
     ppe_source="divergence_free", laplacian="standard", gradient_floor=1.0, surface_detection="density",
-    operator_positions="predicted", position_update="trapezoid",
+    operator_positions="predicted", position_update="trapezoid", correction_rtol=CORRECTION_RTOL,
 )
 
 SCHEMES: dict[str, Scheme] = {s.name: s for s in (PISPH, GUI2015, IMPACT)}

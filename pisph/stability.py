@@ -62,8 +62,10 @@ def step_jacobian(sim: Simulation, relative_step: float = 1e-6) -> tuple[np.ndar
     scene = sim.scene
     if not sim.decomposition.serial:
         raise ValueError("step_jacobian: one rank only")
-    if sim.projection.solver.rtol > 1e-10 or scene.numerics.amg_reuse != 1:
-        raise ValueError("step_jacobian: needs a PPE tolerance (solver.ksp_rtol, or -ksp_rtol) <= 1e-10 and "
+    loosest = max(sim.projection.solver.rtol, scene.numerics.correction_rtol or 0.0)
+    if loosest > 1e-10 or scene.numerics.amg_reuse != 1:
+        raise ValueError("step_jacobian: needs PPE tolerances (solver.ksp_rtol, or -ksp_rtol, and solver.correction_rtol "
+                         "with a divergence-free scheme) <= 1e-10 and "
                          "solver.amg_reuse = 1, or the differences are solver noise")
     if scene.wave_maker is not None or scene.absorber is not None or sim.instruments.active:
         raise ValueError("step_jacobian: a scene without wave maker, absorber or instruments (their state is not saved)")
@@ -137,7 +139,7 @@ def still_surface_modes(scene: Scene, columns: int = 10, layers: int = 20) -> tu
     still = Scene.from_dict({**keep, "name": f"{scene.name}-still-surface", "t_end": 1.0,
                              "tank": {"length": width, "height": 2.5 * depth, "periodic": True},
                              "fluid": [{"x_min": 0.0, "x_max": width, "z_min": 0.0, "z_max": depth}],
-                             "solver": {**data["solver"], "ksp_rtol": 1e-12, "amg_reuse": 1}})
+                             "solver": {**data["solver"], **_tight(scene.numerics), "amg_reuse": 1}})
     sim = Simulation(still)
     try:
         return growing_modes(sim), sim.dt
@@ -149,3 +151,11 @@ def surface_growth(modes: list[Mode]) -> float:
     """Largest |eigenvalue| - 1 among the modes with at least 30 % of their energy in the top two layers
     (0: none grows). Pass every mode: a surface mode may rank below many interior ones."""
     return max([m.modulus - 1.0 for m in modes if m.layer_energy[:2].sum() > 0.3] + [0.0])
+
+
+def _tight(scheme) -> dict:
+    """Solver overrides that solve every PPE of `scheme` to 1e-12."""
+    tight = {"ksp_rtol": 1e-12}
+    if scheme.correction_rtol is not None:
+        tight["correction_rtol"] = 1e-12
+    return tight

@@ -36,6 +36,7 @@ def settings(case: str, dx: float) -> list[tuple[str, dict]]:
         (f"{case}/courant0.3", {**base, "courant": 0.3}),
         (f"{case}/courant0.4", {**base, "courant": 0.4}),
         (f"{case}/rtol1e-5", {**base, "solver.ksp_rtol": 1e-5}),
+        (f"{case}/correction1e-3", {**base, "solver.correction_rtol": 1e-3}),
         (f"{case}/wendland", {**base, "kernel": "wendland_c2"}),
         (f"{case}/no_shifting", {**base, **scheme_variant("pisph", shifting_coefficient=None, shifting_max_fraction=None)}),
         (f"{case}/density_surface", {**base, **scheme_variant("pisph", surface_detection="density")}),
@@ -83,6 +84,7 @@ def report(out: Path, runs) -> list[Path]:
         scene = load_case(run.case, **run.overrides)
         rows.append({"label": run.label, "case": run.case, "dx": scene.dx, "courant": scene.courant,
                      "kernel": scene.kernel, "scheme": scene.numerics.name, "ksp_rtol": scene.numerics.ksp_rtol,
+                     "correction_rtol": scene.numerics.correction_rtol,
                      "amg_reuse": scene.numerics.amg_reuse, "wall_seconds": summary["wall_seconds"],
                      "ranks": summary["ranks"], "steps": summary["steps"], "particles": summary["n_particles"],
                      "failure": summary["failure"]})
@@ -136,17 +138,23 @@ def _pareto_plot(out: Path, rows: list[dict]) -> Path:
     return path
 
 
+def _value(value) -> str:
+    return "-" if value is None else f"{value:g}"
+
+
 def _budget_table(out: Path, rows: list[dict]) -> Path:
     lines = ["# Accuracy against cost (measured)", ""]
     for case in sorted({r["case"] for r in rows}):
         points = [r for r in rows if r["case"] == case]
         lines += [f"## {case}", "", f"Error: {points[0].get('error_measure', '-')}.", "",
-                  "| run | dx [m] | courant | kernel | scheme | ksp_rtol | amg_reuse | ranks | steps | wall [s] | error |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "| run | dx [m] | courant | kernel | scheme | ksp_rtol | correction_rtol | amg_reuse | ranks | steps | "
+                  "wall [s] | error |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(points, key=lambda r: r["wall_seconds"]):
             error = "failed" if r["failure"] else f"{r['error']:.4f}"
             lines.append(f"| {r['label']} | {r['dx']:g} | {r['courant']:g} | {r['kernel']} | {r['scheme']} | "
-                         f"{r['ksp_rtol']:g} | {r['amg_reuse']} | {r['ranks']} | {r['steps']} | "
+                         f"{r['ksp_rtol']:g} | {_value(r.get('correction_rtol'))} | {r['amg_reuse']} | {r['ranks']} | "
+                         f"{r['steps']} | "
                          f"{r['wall_seconds']:.0f} | {error} |")
         lines += ["", "| budget | least error inside it |", "|---|---|"]
         good = [r for r in points if r["failure"] is None]

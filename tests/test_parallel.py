@@ -36,12 +36,12 @@ def _state(tmp_path, ranks, steps, *overrides):
 
 def test_two_ranks_equal_one_rank_particle_by_particle(tmp_path):
     # 200 steps of the dam break (20 across, to t = 0.22 s, just before the wall impact) with
-    # ksp_rtol = 1e-10. The ranks build different AMG hierarchies, so each PPE solve differs
+    # ksp_rtol = correction_rtol = 1e-10. The ranks build different AMG hierarchies, so each PPE solve differs
     # from the serial one by up to about rtol x cond(A) relative (1e-9 here), and nothing else
     # differs. Measured after 200 steps: 1.5e-9 m in position (2e-7 dx), 2e-8 of the largest
     # speed, 7e-8 of the largest pressure. The bounds below allow 50-100 times that, and stay
     # far below what a wrong halo or a lost particle does (percent-level changes at once).
-    overrides = ("dx=0.0073", "solver.ksp_rtol=1e-10")
+    overrides = ("dx=0.0073", "solver.ksp_rtol=1e-10", "solver.correction_rtol=1e-10")
     one, two = _state(tmp_path, 1, 200, *overrides), _state(tmp_path, 2, 200, *overrides)
     assert int(two["ranks"]) == 2
     assert np.array_equal(one["gid"], two["gid"])

@@ -84,12 +84,43 @@ def test_dam_break_iterations_stay_flat_through_the_impact():
     # there; a hierarchy built before the change held an identity where the matrix has a Laplacian row, and
     # the lagged set-up took 15-20 iterations a solve at 20 across, 57 at 40 (docs/validation.md). With a new
     # set-up at every such change: 7 a solve all through (measured 6.8-7.4). Bound 10: above what a fresh
-    # hierarchy needs, below what the stale one took.
-    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.35))
+    # hierarchy needs, below what the stale one took. Both solves of a step to the same tolerance (the density
+    # correction's own, 1e-5, takes fewer iterations, which would hide a stale hierarchy in the mean).
+    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.35, **{"solver.correction_rtol": 1e-8}))
     sim.run()
     sim.close()
     late = [row for row in sim.history if row["time"] > 0.2]
     assert sum(r["ppe_iterations"] for r in late) / sum(r["ppe_solves"] for r in late) < 10
+
+
+def _dam_break_density(correction_rtol: float):
+    """(interior density error rms over the steps, volume change, GMRES iterations a step) of the dam break
+    at 20 across to t = 0.4 s (past the wall impact at 0.26 s)."""
+    errors = []
+    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.4, **{"solver.correction_rtol": correction_rtol}))
+    while sim.time < sim.scene.t_end - 1e-12:
+        sim.step()
+        fields = sim.fields()
+        interior = (fields["kind"] == FLUID) & ~fields["free_surface"].astype(bool)
+        errors.append(np.sqrt(np.mean((fields["rho"][interior] / sim.scene.physics.rho0 - 1.0) ** 2)))
+    volume = sim.diagnostics()["volume"] / sim.initial_diagnostics["volume"] - 1.0
+    iterations = sum(row["ppe_iterations"] for row in sim.history) / len(sim.history)
+    sim.close()
+    return float(np.mean(errors)), volume, iterations
+
+
+def test_a_loose_density_correction_keeps_the_density():
+    # The density correction (the second solve of a divergence-free step) is solved to correction_rtol = 1e-5,
+    # not the PPE's 1e-8: what it leaves of the density error, the next step's correction takes. Measured
+    # (20 across, to 0.4 s): interior rho*/rho0 - 1 rms, mean over the steps, 0.0201 at 1e-8 and 0.0200 at 1e-5
+    # (0.0192 at 1e-1); volume -0.33 % and -0.31 %; 17.2 and 14.5 GMRES iterations a step. Without the
+    # correction the run blows up at t = 0.35 s. Bounds: the density error within 5 % of the tight run's (1e-5 to
+    # 1e-1 all lie within 5 %), the volume within 0.2 % of it (they differ by 0.02-0.24 %), and at most 90 % of
+    # its iterations (measured 84 %: the saving is real). Why not looser: docs/validation.md#the-pressure-solve.
+    loose, tight = _dam_break_density(pisph.get_scheme("impact").correction_rtol), _dam_break_density(1e-8)
+    assert loose[0] == pytest.approx(tight[0], rel=0.05)
+    assert abs(loose[1] - tight[1]) < 2e-3
+    assert loose[2] < 0.90 * tight[2]
 
 
 def _laplacian(n: int, fixed: np.ndarray):

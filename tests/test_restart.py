@@ -13,7 +13,9 @@ from test_parallel import ENV, ROOT, _mpirun
 
 # t_end: long enough past the first checkpoint (0.2 s) that the run is still going when it is killed a second
 # later (at 0.5 s a faster machine finished it within that second)
-CASE = ("solitary_flat", "t_end=1.0", "dx=0.01", "output.checkpoint_interval=0.2", "output.interval=0.1")
+# both solves of a step to 1e-8 (`test_two_rank_checkpoint_restarted_on_one_rank`)
+CASE = ("solitary_flat", "t_end=1.0", "dx=0.01", "solver.correction_rtol=1e-8", "output.checkpoint_interval=0.2",
+        "output.interval=0.1")
 
 
 def _gauges(directory):
@@ -63,7 +65,7 @@ def test_two_rank_checkpoint_restarted_on_one_rank(tmp_path, uninterrupted):
     assert result.returncode == 0, result.stderr
     one, two = _gauges(tmp_path), _gauges(uninterrupted)
     assert one.shape == two.shape and np.array_equal(one[:, 0], two[:, 0])
-    # the slabs are cut anew: each PPE solve then differs by about rtol (1e-8) times the conditioning;
+    # the slabs are cut anew: each PPE solve then differs by about rtol (1e-8, both solves) times the conditioning;
     # 1e-6 m is 5e-5 of the wave's amplitude and far below what a lost or doubled particle makes (1e-3 m)
     assert np.nanmax(np.abs(one - two)) < 1e-6
 

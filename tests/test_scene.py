@@ -34,6 +34,8 @@ def _data(**changes):
     ({"solver": {"amg_reuse": True}}, "solver.amg_reuse: must be an integer"),
     ({"scheme": "gui2015", "solver": {"noise_damping": 1.0}}, "solver.noise_damping: scheme 'gui2015' does not use it"),
     ({"scheme": "impact", "solver": {"shifting_coefficient": 1.0}}, "solver.shifting_coefficient: scheme 'impact'"),
+    ({"scheme": "gui2015", "solver": {"correction_rtol": 1e-3}}, "solver.correction_rtol: scheme 'gui2015' does not"),
+    ({"scheme": "impact", "solver": {"correction_rtol": 0.5}}, "solver.correction_rtol: must be in"),
     ({"scheme": {"name": "mine", "ppe_source": "divergence_free"}}, "scheme.laplacian: missing value"),
     ({"t_end": "long"}, "t_end: must be a number"),
 ])
