@@ -86,6 +86,8 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--out", help="output folder (default out/study_<name>)")
     study.add_argument("--report", action="store_true",
                        help="write the report from the runs that are done, run nothing")
+    study.add_argument("--runs", metavar="PATTERNS",
+                       help="only the runs whose label matches one of these comma-separated patterns")
     stability = sub.add_parser("stability", help="does still water stay still under a case's numerics? (one rank)")
     stability.add_argument("name")
     stability.add_argument("overrides", nargs="*")
@@ -168,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             from .studies import run_study
             out = Path(args.out) if args.out else Path(f"out/study_{args.name}")
             try:
-                written = run_study(args.name, out, report_only=args.report)
+                written = run_study(args.name, out, report_only=args.report, runs=args.runs)
             except SimulationError as exc:
                 if rank == 0:
                     print(f"pisph: study {args.name} failed: {exc}", file=sys.stderr)

@@ -19,9 +19,12 @@ writes the study's tables (Markdown and JSON) and plots in DIR.
   measurement there) and the study goes on.
 
 `--report` writes the report from the runs that are done (a study stopped part way) and runs nothing.
+`--runs PATTERNS` (comma-separated shell patterns of labels, e.g. `breakwater/base,porous_bed/*`) keeps
+only the runs that match: part of a study, for instance on one rank beside a two-rank study.
 """
 from __future__ import annotations
 
+import fnmatch
 import json
 import logging
 import math
@@ -71,8 +74,22 @@ def _finished(directory: Path) -> bool:
     return summary["time"] >= info["scene"]["t_end"] - 1e-9
 
 
-def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> list[Path]:
-    """Run the study's runs that are not done yet, then (rank 0) write its report; the files written."""
+def selected(runs: tuple[Run, ...], patterns: str | None) -> tuple[Run, ...]:
+    """The runs whose label matches one of the comma-separated shell patterns (all runs for None)."""
+    if patterns is None:
+        return runs
+    kept = []
+    for pattern in (p.strip() for p in patterns.split(",")):
+        matches = [run for run in runs if fnmatch.fnmatchcase(run.label, pattern)]
+        if not matches:
+            raise SceneError(f"--runs: {pattern!r} matches no run; the runs: {', '.join(r.label for r in runs)}")
+        kept += [run for run in matches if run not in kept]
+    return tuple(run for run in runs if run in kept)
+
+
+def run_study(name: str, out: Path, comm=None, report_only: bool = False, runs: str | None = None) -> list[Path]:
+    """Run the study's runs (those matching `runs`, see `selected`) that are not done yet, then (rank 0)
+    write its report on them; the files written."""
     from mpi4py import MPI
 
     from .progress import Progress
@@ -81,12 +98,13 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
     if name not in STUDIES:
         raise SceneError(f"unknown study {name!r}; known studies: {', '.join(sorted(STUDIES))}")
     study = STUDIES[name]
+    chosen = selected(study.runs, runs)
     if report_only:
-        done = tuple(run for run in study.runs if _finished(out / run.label))
+        done = tuple(run for run in chosen if _finished(out / run.label))
         if not done:
             raise SceneError(f"study {name}: no finished run in {out} to report on")
         return study.report(out, done) if comm.rank == 0 else []
-    for run in study.runs:
+    for run in chosen:
         directory = out / run.label
         if comm.bcast(_finished(directory) if comm.rank == 0 else None, root=0):
             log.info("%s: %s is done, not run again", name, directory)
@@ -115,7 +133,7 @@ def run_study(name: str, out: Path, comm=None, report_only: bool = False) -> lis
         finally:
             progress.close()
             sim.close()
-    return study.report(out, study.runs) if comm.rank == 0 else []
+    return study.report(out, chosen) if comm.rank == 0 else []
 
 
 def _resumed(scene, directory: Path, comm):

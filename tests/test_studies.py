@@ -72,3 +72,14 @@ def test_a_run_stopped_part_way_goes_on_from_its_checkpoint(tmp_path, monkeypatc
     assert resumed["time"] == pytest.approx(0.1)
     for key in ("steps", "volume_final", "max_kinetic_energy"):
         assert resumed[key] == whole[key], key
+
+
+def test_runs_picks_part_of_a_study_and_refuses_a_pattern_that_matches_nothing():
+    from pisph.errors import SceneError
+    runs = studies.STUDIES["tradeoff"].runs
+    picked = studies.selected(runs, "breakwater/dx0.005, porous_bed/courant*")
+    assert [r.label for r in picked] == [r.label for r in runs  # in the study's order, each once
+                                         if r.label == "breakwater/dx0.005" or r.label.startswith("porous_bed/courant")]
+    assert studies.selected(runs, None) == runs
+    with pytest.raises(SceneError, match=r"--runs: 'breakwater/dx0\.002' matches no run"):
+        studies.selected(runs, "breakwater/base,breakwater/dx0.002")
