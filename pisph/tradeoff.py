@@ -7,8 +7,8 @@ given) is set against its error:
 
 - `porous_bed` (Case I): RMS of H/H_i - Packwood & Peregrine (1980) over 4-28 m of bed;
 - `breakwater` (Case II): RMS difference of eta at WG1 and WG2 from the finest breakwater run of the
-  study, over that run's crest height at WG1 (the finest run's own error is not known and reads 0: it is
-  the reference).
+  study, over that run's crest height at WG1 (the finest run's own error is not known: it is the
+  reference, reads 0 and is marked `reference` in the JSON, the table and the plot).
 
 Writes tradeoff.json (every run: setting, wall time, ranks, steps, error), tradeoff.png (error against
 wall time, the Pareto front drawn) and accuracy_vs_cost.md: per case, the run with the least error inside
@@ -17,6 +17,7 @@ budgets of 1 minute, 10 minutes and 1 hour of wall time, from the measurements.
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +95,7 @@ def report(out: Path, runs) -> list[Path]:
         finest = min(finished, key=lambda pair: (pair[0]["dx"], pair[0]["courant"]))
         for r, run in breakwater:
             r["error"] = _gauge_error(out / run.label, out / finest[1].label)
+            r["reference"] = run is finest[1]
             r["error_measure"] = f"RMS of eta at WG1, WG2 against {finest[1].label}, over its crest at WG1"
     for r, run in zip(rows, runs):
         if r["case"] == "porous_bed":
@@ -119,16 +121,22 @@ def _pareto_plot(out: Path, rows: list[dict]) -> Path:
     cases = sorted({r["case"] for r in rows})
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4.5), squeeze=False)
     for ax, case in zip(axes[0], cases):
-        points = [r for r in rows if r["case"] == case and r["failure"] is None]
+        finished = [r for r in rows if r["case"] == case and r["failure"] is None]
+        points = [r for r in finished if not r.get("reference")]
         for r in points:
-            ax.scatter(r["wall_seconds"], max(r["error"], 1e-5), s=18)
-            ax.annotate(r["label"].split("/", 1)[1], (r["wall_seconds"], max(r["error"], 1e-5)), fontsize=7)
+            ax.scatter(r["wall_seconds"], r["error"], s=18)
+            ax.annotate(r["label"].split("/", 1)[1], (r["wall_seconds"], r["error"]), fontsize=7)
+        for r in finished:
+            if r.get("reference"):  # its own error is not known: a line at its cost, not a point
+                ax.axvline(r["wall_seconds"], color="grey", lw=0.8)
+                ax.annotate(f"reference: {r['label'].split('/', 1)[1]}", (r["wall_seconds"], 0.5),
+                            xycoords=("data", "axes fraction"), rotation=90, fontsize=7, ha="right")
         front = _pareto(points)
-        ax.plot([r["wall_seconds"] for r in front], [max(r["error"], 1e-5) for r in front], "k--", lw=0.8)
+        ax.plot([r["wall_seconds"] for r in front], [r["error"] for r in front], "k--", lw=0.8)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(f"wall time [s] ({points[0]['ranks'] if points else '?'} ranks)")
-        ax.set_ylabel(points[0]["error_measure"] if points else "error")
+        ax.set_ylabel(textwrap.fill(points[0]["error_measure"], 45) if points else "error", fontsize=8)
         ax.set_title(case)
         ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
@@ -142,6 +150,12 @@ def _value(value) -> str:
     return "-" if value is None else f"{value:g}"
 
 
+def _pick(r: dict) -> str:
+    if r.get("reference"):
+        return f"{r['label']} (the reference: its own error is not known, {r['wall_seconds']:.0f} s)"
+    return f"{r['label']} (error {r['error']:.4f}, {r['wall_seconds']:.0f} s)"
+
+
 def _budget_table(out: Path, rows: list[dict]) -> Path:
     lines = ["# Accuracy against cost (measured)", ""]
     for case in sorted({r["case"] for r in rows}):
@@ -151,7 +165,7 @@ def _budget_table(out: Path, rows: list[dict]) -> Path:
                   "wall [s] | error |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(points, key=lambda r: r["wall_seconds"]):
-            error = "failed" if r["failure"] else f"{r['error']:.4f}"
+            error = "failed" if r["failure"] else "reference" if r.get("reference") else f"{r['error']:.4f}"
             lines.append(f"| {r['label']} | {r['dx']:g} | {r['courant']:g} | {r['kernel']} | {r['scheme']} | "
                          f"{r['ksp_rtol']:g} | {_value(r.get('correction_rtol'))} | {r['amg_reuse']} | {r['ranks']} | "
                          f"{r['steps']} | "
@@ -161,8 +175,7 @@ def _budget_table(out: Path, rows: list[dict]) -> Path:
         for seconds, name in BUDGETS:
             inside = [r for r in good if r["wall_seconds"] <= seconds]
             pick = min(inside, key=lambda r: r["error"]) if inside else None
-            lines.append(f"| {name} | " + (f"{pick['label']} (error {pick['error']:.4f}, {pick['wall_seconds']:.0f} s)"
-                                            if pick else "nothing measured fits") + " |")
+            lines.append(f"| {name} | " + (_pick(pick) if pick else "nothing measured fits") + " |")
         lines.append("")
     path = out / "accuracy_vs_cost.md"
     path.write_text("\n".join(lines))

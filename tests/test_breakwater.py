@@ -176,8 +176,9 @@ def test_tradeoff_report_picks_the_least_error_inside_each_budget(tmp_path):
     report(tmp_path, runs)
     rows = {r["label"]: r for r in json.loads((tmp_path / "tradeoff.json").read_text())}
     assert rows["breakwater/c"]["error"] == 0.0
+    assert rows["breakwater/c"]["reference"] and not rows["breakwater/a"]["reference"]
     # eta differs by the constant 0.004 at WG1 and 0.002 at WG2: RMS over both sqrt((0.004^2 + 0.002^2)/2) / A
     assert rows["breakwater/a"]["error"] == pytest.approx(math.sqrt((0.004 ** 2 + 0.002 ** 2) / 2) / A, rel=1e-6)
     table = (tmp_path / "accuracy_vs_cost.md").read_text()
     assert "| 1 minute | breakwater/a" in table and "| 10 minutes | breakwater/b" in table
-    assert "| 1 hour | breakwater/c" in table
+    assert "| 1 hour | breakwater/c (the reference" in table
