@@ -88,7 +88,8 @@ def report(out: Path, runs) -> list[Path]:
                      "correction_rtol": scene.numerics.correction_rtol,
                      "amg_reuse": scene.numerics.amg_reuse, "wall_seconds": summary["wall_seconds"],
                      "ranks": summary["ranks"], "steps": summary["steps"], "particles": summary["n_particles"],
-                     "failure": summary["failure"]})
+                     "failure": summary["failure"], "ppe_iterations": summary.get("mean_ppe_iterations"),
+                     "volume_change": _volume_change(summary)})
     breakwater = [(r, run) for r, run in zip(rows, runs) if r["case"] == "breakwater"]
     finished = [pair for pair in breakwater if pair[0]["failure"] is None]
     if finished:  # the reference: the finest run that reached its end
@@ -103,6 +104,13 @@ def report(out: Path, runs) -> list[Path]:
             r["error_measure"] = "RMS of H/H_i - Packwood & Peregrine (1980), 4-28 m"
     (out / "tradeoff.json").write_text(json.dumps(rows, indent=1))
     return [out / "tradeoff.json", _pareto_plot(out, rows), _budget_table(out, rows)]
+
+
+def _volume_change(summary: dict) -> float | None:
+    """Relative change of the fluid volume over the run (the compression the projection let through)."""
+    if "volume_initial" not in summary:
+        return None
+    return summary["volume_final"] / summary["volume_initial"] - 1.0
 
 
 def _pareto(points: list[dict]) -> list[dict]:
@@ -150,6 +158,10 @@ def _value(value) -> str:
     return "-" if value is None else f"{value:g}"
 
 
+def _fixed(value, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
 def _pick(r: dict) -> str:
     if r.get("reference"):
         return f"{r['label']} (the reference: its own error is not known, {r['wall_seconds']:.0f} s)"
@@ -162,14 +174,14 @@ def _budget_table(out: Path, rows: list[dict]) -> Path:
         points = [r for r in rows if r["case"] == case]
         lines += [f"## {case}", "", f"Error: {points[0].get('error_measure', '-')}.", "",
                   "| run | dx [m] | courant | kernel | scheme | ksp_rtol | correction_rtol | amg_reuse | ranks | steps | "
-                  "wall [s] | error |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "PPE it/step | volume | wall [s] | error |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(points, key=lambda r: r["wall_seconds"]):
             error = "failed" if r["failure"] else "reference" if r.get("reference") else f"{r['error']:.4f}"
             lines.append(f"| {r['label']} | {r['dx']:g} | {r['courant']:g} | {r['kernel']} | {r['scheme']} | "
                          f"{r['ksp_rtol']:g} | {_value(r.get('correction_rtol'))} | {r['amg_reuse']} | {r['ranks']} | "
-                         f"{r['steps']} | "
-                         f"{r['wall_seconds']:.0f} | {error} |")
+                         f"{r['steps']} | {_fixed(r.get('ppe_iterations'), '.1f')} | "
+                         f"{_fixed(r.get('volume_change'), '+.2%')} | {r['wall_seconds']:.0f} | {error} |")
         lines += ["", "| budget | least error inside it |", "|---|---|"]
         good = [r for r in points if r["failure"] is None]
         for seconds, name in BUDGETS:

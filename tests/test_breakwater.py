@@ -144,7 +144,9 @@ def _fake_run(directory, error, wall):
             rows.append(f"{name},2.05,4.6,{z},{0.1 + z + error},{0.05 * z - error}")
     (directory / "profiles.csv").write_text("\n".join(rows) + "\n")
     (directory / "summary.json").write_text(json.dumps({"wall_seconds": wall, "time": 8.0, "failure": None,
-                                                        "ranks": 2, "steps": 100, "n_particles": 1000}))
+                                                        "ranks": 2, "steps": 100, "n_particles": 1000,
+                                                        "mean_ppe_iterations": 12.5, "volume_initial": 2.0,
+                                                        "volume_final": 1.99}))
     (directory / "run_info.json").write_text(json.dumps({"scene": {"t_end": 8.0}}))
 
 
@@ -182,3 +184,5 @@ def test_tradeoff_report_picks_the_least_error_inside_each_budget(tmp_path):
     table = (tmp_path / "accuracy_vs_cost.md").read_text()
     assert "| 1 minute | breakwater/a" in table and "| 10 minutes | breakwater/b" in table
     assert "| 1 hour | breakwater/c (the reference" in table
+    # the summary's volume 2.0 -> 1.99 is -0.50 %, its mean PPE iterations 12.5
+    assert rows["breakwater/a"]["volume_change"] == pytest.approx(-0.005) and "| 12.5 | -0.50% |" in table
