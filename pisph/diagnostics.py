@@ -7,7 +7,7 @@ from .particles import FLUID
 
 
 def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: float,
-                      tank) -> dict[str, float]:
+                      tank, end_walls: tuple[float, float]) -> dict[str, float]:
     """Kinetic and potential energy, volume, fastest speed, surge front and wall penetration of the fluid.
 
     Volume is sum m/rho over interior fluid particles plus m/rho0 over surface particles
@@ -15,8 +15,8 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
     so m/rho there would count empty space as fluid).
     Surge front: largest x of a fluid particle with density >= 0.5 rho0, which leaves out
     isolated spray.
-    Wall penetration: how far the deepest fluid particle is past a wall line (x = 0 and
-    x = the tank's ends unless periodic, the floor, z = height under a lid); the first wall particles
+    Wall penetration: how far the deepest fluid particle is past a wall line (`end_walls`, the x of the
+    end walls where they are now, infinite if periodic; the floor; z = height under a lid); the first wall particles
     sit dx/2 behind the line, and the run stops when a particle gets past them.
     """
     sl = slice(0, n_owned)
@@ -32,8 +32,7 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
     depth = 0.0
     if m.size:
         depth = float(np.max(tank.floor_at(x) - z))
-        if not tank.periodic:
-            depth = max(depth, float(tank.x_min - x.min()), float(x.max() - tank.x_max))
+        depth = max(depth, float(end_walls[0] - x.min()), float(x.max() - end_walls[1]))
         if tank.lid:
             depth = max(depth, float(z.max() - tank.height))
     front = float(x[connected].max()) if connected.any() else -np.inf

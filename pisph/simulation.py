@@ -63,7 +63,7 @@ class Simulation:
         self.dt = 0.0
         self.history: list[dict[str, float]] = []
         self._solves_before = (0, 0)  # the projection's PPE solves and their iterations before this step
-        self._bounds = self._tank_bounds()
+        self._heights_allowed = self._heights()
         # A free-surface flow released from rest in this tank cannot beat free fall from its top, ten times over.
         gravity = scene.physics.gravity
         self._speed_limit = (10.0 * math.sqrt(2.0 * gravity * (scene.tank.height - scene.tank.bottom)) if gravity > 0
@@ -142,7 +142,18 @@ class Simulation:
     def diagnostics(self) -> dict[str, float]:
         """Energies, volume, fastest speed and surge front of the fluid (all ranks)."""
         return fluid_diagnostics(self.particles, self.n_owned, self.decomposition, self.scene.physics.gravity,
-                                 self.scene.physics.rho0, self.scene.tank)
+                                 self.scene.physics.rho0, self.scene.tank, self._end_walls())
+
+    def _end_walls(self) -> tuple[float, float]:
+        """The x of the end walls' lines where they are now: a piston face or an absorbing wall that has
+        moved, else the tank's ends (infinite if periodic)."""
+        sc, tank = self.scene, self.scene.tank
+        x0, x1 = (-math.inf, math.inf) if tank.periodic else (tank.x_min, tank.x_max)
+        for body in self.bodies:  # bounds() are the first particles' centres, dx/2 behind the line
+            low, high = body.bounds()
+            x0 = low + 0.5 * sc.dx if math.isfinite(low) else x0
+            x1 = high - 0.5 * sc.dx if math.isfinite(high) else x1
+        return x0, x1
 
     @property
     def initial_diagnostics(self) -> dict[str, float]:
@@ -313,24 +324,21 @@ class Simulation:
         with self.timers.stage("other"):
             self.damping.apply(p.x[:n], p.u[:n], p.w[:n], p.kind[:n] == FLUID, dt)
 
-    def _tank_bounds(self) -> tuple[float, float, float, float]:
-        """Where a fluid particle may be: inside the wall particles (anywhere in x if periodic),
-        below the lid or twice the tank height."""
+    def _heights(self) -> tuple[float, float]:
+        """Where a fluid particle may be in z: above the floor's particles, below the lid's or twice the
+        tank height."""
         sc, tank = self.scene, self.scene.tank
         margin = 0.5 * sc.dx
-        x0, x1 = (-math.inf, math.inf) if tank.periodic else (tank.x_min - margin, tank.x_max + margin)
-        return (x0, x1, tank.bottom - margin, tank.height + margin if tank.lid else 2.0 * tank.height - tank.bottom)
+        return tank.bottom - margin, tank.height + margin if tank.lid else 2.0 * tank.height - tank.bottom
 
     def _check_state(self) -> None:
         """A blow-up or a particle out of the tank ends the run, on every rank, with one message."""
         p = self.particles
         fluid = np.flatnonzero(p.kind[:self.n_owned] == FLUID)
         x, z = p.x[fluid], p.z[fluid]
-        x0, x1, z0, z1 = self._bounds
-        for body in self.bodies:  # a piston face or an end wall where it has moved to
-            low, high = body.bounds()
-            x0 = low if math.isfinite(low) else x0
-            x1 = high if math.isfinite(high) else x1
+        z0, z1 = self._heights_allowed
+        x0, x1 = self._end_walls()  # a piston face or an end wall where it has moved to
+        x0, x1 = x0 - 0.5 * self.scene.dx, x1 + 0.5 * self.scene.dx
         out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
         speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
         message = None

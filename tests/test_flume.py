@@ -248,3 +248,38 @@ def test_absorbing_wall_moves_with_the_wave_at_the_wall_not_at_its_gauge(monkeyp
     # interpolation between readings 0.004 s apart; 2 % of the peak velocity bounds both. Without the
     # delay the wall runs ahead by delta / c = 0.037 s: an error of 0.77 k delta (measured 11.5 %).
     assert max(abs(e) for e in errors) < 0.02 * peak
+
+
+def test_wall_penetration_is_measured_from_the_end_wall_where_it_has_moved():
+    # The absorbing wall moves out by up to absorber.room and the water follows it: water past the tank's
+    # end but in front of the moved wall is not in the wall. Moving the wall and the water behind it 0.1 m out
+    # (10 dx) keeps the penetration as it was (< dx/2: every particle starts in front of the wall line);
+    # moving the water alone puts it 0.1 m - dx/2 past the wall line (the last particles sit dx/2 inside).
+    from pisph.particles import FLUID
+    sim = pisph.Simulation(_flume(**{"absorber": {"room": 0.3}, "damping": None}))
+    wall, = [b for b in sim.bodies if type(b).__name__ == "AbsorbingWall"]
+    p, n, dx = sim.particles, sim.n_owned, sim.scene.dx
+    near_end = (p.kind[:n] == FLUID) & (p.x[:n] > wall.start - 0.5)
+    p.x[:n][near_end] += 0.1
+    assert sim.diagnostics()["wall_penetration"] == pytest.approx(0.1 - 0.5 * dx, abs=1e-9)
+    wall.position = 0.1
+    assert sim.diagnostics()["wall_penetration"] < 0.5 * dx
+    sim.close()
+
+
+def test_a_particle_past_the_moved_end_wall_stops_the_run_and_one_in_front_of_it_does_not():
+    # Behind the moved absorbing wall's particles (dx/2 past its line) a particle has left the tank;
+    # 0.05 m past the tank's end but in front of a wall moved 0.1 m out it has not.
+    from pisph import SimulationError
+    from pisph.particles import FLUID
+    sim = pisph.Simulation(_flume(**{"absorber": {"room": 0.3}, "damping": None}))
+    wall, = [b for b in sim.bodies if type(b).__name__ == "AbsorbingWall"]
+    p, n = sim.particles, sim.n_owned
+    last = int(np.argmax(np.where(p.kind[:n] == FLUID, p.x[:n], -np.inf)))
+    p.x[last] = wall.start + 0.05
+    wall.position = 0.1
+    sim._check_state()  # in front of the wall
+    wall.position = 0.0
+    with pytest.raises(SimulationError, match=f"particle {int(p.gid[last])} left the tank"):
+        sim._check_state()
+    sim.close()
