@@ -3,7 +3,8 @@
 Each body is a set of solid particles (`Particles.body`) that moves rigidly in x. A step asks every
 body, in this order: `set_velocity` (the velocity over the coming step, before the halo is built),
 `wall_condition` (what the wall pressure of the projection sees), `move` (after the projection),
-and `bounds` (where fluid may be, for the failure check). Only the bodies a scene has are made.
+and `bounds` (the wall lines the fluid stays between, for the diagnostics and the failure check).
+Only the bodies a scene has are made.
 
 - `Piston`: the solitary-wave paddle of `wave_maker.SolitaryPaddle`; its velocity over a step is the
   analytic one at the step's end, its position the Newton solution of the trajectory there.
@@ -53,8 +54,9 @@ class Piston:
         self.x = state["x"]
 
     def bounds(self) -> tuple[float, float]:
-        """Fluid must stay in front of the face (x0) at its displacement from the rest position."""
-        return self.face + self.x - self.start - 0.5 * self.dx, math.inf
+        """The wall line the fluid stays in front of (x0, none on the other side): the face at its
+        displacement from the rest position (its first particles stand dx/2 behind it)."""
+        return self.face + self.x - self.start, math.inf
 
     def wall_condition(self, p: Particles, u, normal_x, normal_z, impact):
         """Velocity, normal and impact weight of the solid particles for the wall pressure, with the floor
@@ -132,7 +134,8 @@ class AbsorbingWall:
         self.position, self.velocity, self.elevation = state["position"], state["velocity"], state["elevation"]
 
     def bounds(self) -> tuple[float, float]:
-        return -math.inf, self.start + self.position + 0.5 * self.scene.dx
+        """The wall line the fluid stays behind (x1): the end wall where it has moved to."""
+        return -math.inf, self.start + self.position
 
     def wall_condition(self, p: Particles, u, normal_x, normal_z, impact):
         return u, normal_x, normal_z, impact

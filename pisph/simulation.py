@@ -147,12 +147,12 @@ class Simulation:
     def _end_walls(self) -> tuple[float, float]:
         """The x of the end walls' lines where they are now: a piston face or an absorbing wall that has
         moved, else the tank's ends (infinite if periodic)."""
-        sc, tank = self.scene, self.scene.tank
+        tank = self.scene.tank
         x0, x1 = (-math.inf, math.inf) if tank.periodic else (tank.x_min, tank.x_max)
-        for body in self.bodies:  # bounds() are the first particles' centres, dx/2 behind the line
+        for body in self.bodies:
             low, high = body.bounds()
-            x0 = low + 0.5 * sc.dx if math.isfinite(low) else x0
-            x1 = high - 0.5 * sc.dx if math.isfinite(high) else x1
+            x0 = low if math.isfinite(low) else x0
+            x1 = high if math.isfinite(high) else x1
         return x0, x1
 
     @property
@@ -338,7 +338,7 @@ class Simulation:
         x, z = p.x[fluid], p.z[fluid]
         z0, z1 = self._heights_allowed
         x0, x1 = self._end_walls()  # a piston face or an end wall where it has moved to
-        x0, x1 = x0 - 0.5 * self.scene.dx, x1 + 0.5 * self.scene.dx
+        x0, x1 = x0 - 0.5 * self.scene.dx, x1 + 0.5 * self.scene.dx  # past the walls' first particles
         out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
         speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
         message = None

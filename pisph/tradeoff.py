@@ -154,11 +154,7 @@ def _pareto_plot(out: Path, rows: list[dict]) -> Path:
     return path
 
 
-def _value(value) -> str:
-    return "-" if value is None else f"{value:g}"
-
-
-def _fixed(value, spec: str) -> str:
+def _value(value, spec: str = "g") -> str:
     return "-" if value is None else format(value, spec)
 
 
@@ -180,8 +176,8 @@ def _budget_table(out: Path, rows: list[dict]) -> Path:
             error = "failed" if r["failure"] else "reference" if r.get("reference") else f"{r['error']:.4f}"
             lines.append(f"| {r['label']} | {r['dx']:g} | {r['courant']:g} | {r['kernel']} | {r['scheme']} | "
                          f"{r['ksp_rtol']:g} | {_value(r.get('correction_rtol'))} | {r['amg_reuse']} | {r['ranks']} | "
-                         f"{r['steps']} | {_fixed(r.get('ppe_iterations'), '.1f')} | "
-                         f"{_fixed(r.get('volume_change'), '+.2%')} | {r['wall_seconds']:.0f} | {error} |")
+                         f"{r['steps']} | {_value(r.get('ppe_iterations'), '.1f')} | "
+                         f"{_value(r.get('volume_change'), '+.2%')} | {r['wall_seconds']:.0f} | {error} |")
         lines += ["", "| budget | least error inside it |", "|---|---|"]
         good = [r for r in points if r["failure"] is None]
         for seconds, name in BUDGETS:
