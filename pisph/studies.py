@@ -314,10 +314,10 @@ def breakwater_at(dx: float) -> dict:
 
 
 def _tradeoff_runs() -> tuple[Run, ...]:
-    from .tradeoff import BREAKWATER_LEFT_OUT, settings
+    from .tradeoff import settings
     runs = [Run(label, case, {**overrides, **(porous_bed_at(dx) if case == "porous_bed" else {})})
             for case, dx in (("porous_bed", 0.08), ("breakwater", 0.01))
-            for label, overrides in settings(case, dx) if label not in BREAKWATER_LEFT_OUT]
+            for label, overrides in settings(case, dx)]
     finer = [Run("breakwater/dx0.005", "breakwater", breakwater_at(0.005)),
              Run("breakwater/dx0.0065", "breakwater", breakwater_at(0.0065))]
     # the breakwater's reference and the resolution runs straight after its base and Courant runs: the

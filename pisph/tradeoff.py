@@ -48,11 +48,6 @@ def settings(case: str, dx: float) -> list[tuple[str, dict]]:
     ]
 
 
-# Left out of the breakwater's runs for their cost (a breakwater run at dx = 0.01 m takes minutes): the
-# porous bed's runs show what a smaller Courant number and a longer AMG reuse do.
-BREAKWATER_LEFT_OUT = ("breakwater/courant0.1", "breakwater/amg_reuse50")
-
-
 def _porous_bed_error(directory: Path) -> float:
     from .cases import load_case
     from .output import read_table
