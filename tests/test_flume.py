@@ -250,15 +250,21 @@ def test_absorbing_wall_moves_with_the_wave_at_the_wall_not_at_its_gauge(monkeyp
     assert max(abs(e) for e in errors) < 0.02 * peak
 
 
+def _with_absorbing_wall():
+    """A flume simulation with an absorbing end wall (0.3 m of room), and that wall."""
+    from pisph.bodies import AbsorbingWall
+    sim = pisph.Simulation(_flume(**{"absorber": {"room": 0.3}, "damping": None}))
+    wall, = [b for b in sim.bodies if isinstance(b, AbsorbingWall)]
+    return sim, wall
+
+
 def test_wall_penetration_is_measured_from_the_end_wall_where_it_has_moved():
     # The absorbing wall moves out by up to absorber.room and the water follows it: water past the tank's
     # end but in front of the moved wall is not in the wall. Moving the wall and the water behind it 0.1 m out
     # (10 dx) keeps the penetration as it was (< dx/2: every particle starts in front of the wall line);
     # moving the water alone puts it 0.1 m - dx/2 past the wall line (the last particles sit dx/2 inside).
-    from pisph.bodies import AbsorbingWall
     from pisph.particles import FLUID
-    sim = pisph.Simulation(_flume(**{"absorber": {"room": 0.3}, "damping": None}))
-    wall, = [b for b in sim.bodies if isinstance(b, AbsorbingWall)]
+    sim, wall = _with_absorbing_wall()
     p, n, dx = sim.particles, sim.n_owned, sim.scene.dx
     near_end = (p.kind[:n] == FLUID) & (p.x[:n] > wall.start - 0.5)
     p.x[:n][near_end] += 0.1
@@ -272,10 +278,8 @@ def test_a_particle_past_the_moved_end_wall_stops_the_run_and_one_in_front_of_it
     # Behind the moved absorbing wall's particles (dx/2 past its line) a particle has left the tank;
     # 0.05 m past the tank's end but in front of a wall moved 0.1 m out it has not.
     from pisph import SimulationError
-    from pisph.bodies import AbsorbingWall
     from pisph.particles import FLUID
-    sim = pisph.Simulation(_flume(**{"absorber": {"room": 0.3}, "damping": None}))
-    wall, = [b for b in sim.bodies if isinstance(b, AbsorbingWall)]
+    sim, wall = _with_absorbing_wall()
     p, n = sim.particles, sim.n_owned
     last = int(np.argmax(np.where(p.kind[:n] == FLUID, p.x[:n], -np.inf)))
     p.x[last] = wall.start + 0.05
