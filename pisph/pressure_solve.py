@@ -24,7 +24,9 @@ INDEX_SAMPLE = np.zeros(0, PETSc.IntType)
 
 # Every BoomerAMG option we rely on, set explicitly (hypre defaults change between versions).
 # HMIS coarsening + ext+i interpolation with P_max 4 is hypre's recommended set for 2-D/3-D
-# Poisson-like problems in parallel; strong threshold 0.25 suits 2-D.
+# Poisson-like problems in parallel; strong threshold 0.25 suits 2-D. The ext+i interpolation is built in
+# hypre's matrix-matrix form ("ext+i-mm"): a set-up about 30 % cheaper than the row-by-row form, for 2-3 % more
+# GMRES iterations in the breakwater and the dam breaks (bench/amg_options.py; docs/validation.md).
 HYPRE_DEFAULTS = {
     "pc_hypre_type": "boomeramg",
     "pc_hypre_boomeramg_cycle_type": "V",
@@ -32,7 +34,7 @@ HYPRE_DEFAULTS = {
     "pc_hypre_boomeramg_max_iter": "1",
     "pc_hypre_boomeramg_tol": "0.0",
     "pc_hypre_boomeramg_coarsen_type": "HMIS",
-    "pc_hypre_boomeramg_interp_type": "ext+i",
+    "pc_hypre_boomeramg_interp_type": "ext+i-mm",
     "pc_hypre_boomeramg_P_max": "4",
     # Interpolation weights below 0.3 of a row's largest dropped (after P_max): the set-up about a fifth cheaper,
     # the same GMRES iterations in the breakwater, the dam break and the flume (docs/validation.md).
