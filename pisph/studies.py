@@ -210,16 +210,20 @@ def _porous_bed_report(out: Path, runs: tuple[Run, ...]) -> list[Path]:
     fig.savefig(figure, dpi=110)
     plt.close(fig)
     (out / "porous_bed.json").write_text(json.dumps(result, indent=1))
-    lines = [f"# porous_bed: crest decay over the bed (dx = {scene.dx} m)", "",
-             "| distance [m] | Packwood & Peregrine | " + " | ".join(r.label for r in runs) + " |",
-             "|---|---|" + "---|" * len(runs)]
+    dxs = sorted({load_case(r.case, **r.overrides).dx for r in runs}, reverse=True)
+    resolution = f"dx = {dxs[0]:g} m" if len(dxs) == 1 else "dx = " + ", ".join(f"{dx:g}" for dx in dxs) + " m"
+    # the theory's decay depends on H_i: the column is for the first run's, each run's RMS for its own
+    lines = [f"# porous_bed: crest decay over the bed ({resolution})", "",
+             f"| distance [m] | Packwood & Peregrine (H_i of {runs[0].label}) | " + " | ".join(r.label for r in runs)
+             + " |", "|---|---|" + "---|" * len(runs)]
     first = result["runs"][runs[0].label]
     for k, d in enumerate(DISTANCES):
         lines.append(f"| {d:g} | {first['theory'][k]:.4f} | "
                      + " | ".join(f"{result['runs'][r.label]['H_over_H_i'][k]:.4f}" for r in runs) + " |")
-    lines += ["", "(`impermeable`: the same wave over a solid floor at the bed's top, the decay of the numerics alone; "
-              "its column is not a theory comparison)", "",
-              "| run | H_i [m] | RMS of H/H_i - theory | P1/P2, P3/P4, P5/P6: max difference / max dynamic "
+    if any(r.label == "impermeable" for r in runs):
+        lines += ["", "(`impermeable`: the same wave over a solid floor at the bed's top, the decay of the numerics "
+                  "alone; its column is not a theory comparison)"]
+    lines += ["", "| run | H_i [m] | RMS of H/H_i - theory | P1/P2, P3/P4, P5/P6: max difference / max dynamic "
               "pressure [Pa] |", "|---|---|---|---|"]
     for r in runs:
         rr = result["runs"][r.label]
