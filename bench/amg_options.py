@@ -5,9 +5,9 @@
     mpirun -n 2 .venv/bin/python bench/amg_options.py ...      (the matrix on the run's own slabs)
 
 The case runs to --t; the last PPE solve's matrix, right-hand side and initial guess are kept, and every
-variant (`VARIANTS`: pisph's options, `pressure_solve.HYPRE_DEFAULTS`, with one change) builds a fresh KSP + BoomerAMG on that matrix and
-solves to the scheme's tolerance, in interleaved rounds; each keeps its fastest round (the iterations do not
-depend on the machine). A benchmark: it never fails on a time.
+variant (`VARIANTS`: pisph's options, `pressure_solve.solver_options`, with one change) builds a fresh
+KSP + BoomerAMG on that matrix and solves to the scheme's tolerance, in interleaved rounds; each keeps its
+fastest round (the iterations do not depend on the machine). A benchmark: it never fails on a time.
 """
 from __future__ import annotations
 
@@ -64,8 +64,7 @@ def capture(case: str, dx: float, t: float):
 
 def time_variant(options: dict, matrix, rhs, guess, rtol: float) -> tuple[float, float, int]:
     db = PETSc.Options()
-    settings = {**pressure_solve.HYPRE_DEFAULTS, **options, "ksp_type": "fgmres", "ksp_gmres_restart": "50",
-                "ksp_rtol": repr(rtol), "ksp_atol": "1e-50", "ksp_max_it": "500", "pc_type": "hypre"}
+    settings = {**pressure_solve.solver_options(rtol, 500), **options}
     for key, value in settings.items():
         db.setValue(key, value)
     ksp = PETSc.KSP().create(comm=matrix.getComm())

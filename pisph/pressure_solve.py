@@ -60,6 +60,13 @@ HYPRE_DEFAULTS = {
 SMOOTHER_OPTIONS = ("pc_hypre_boomeramg_no_CF", "pc_hypre_boomeramg_relax_type_all",
                     "pc_hypre_boomeramg_relax_type_down", "pc_hypre_boomeramg_relax_type_up")
 
+
+def solver_options(rtol: float, max_it: int) -> dict[str, str]:
+    """The PETSc options of pisph's PPE solve (KSP, its tolerances, BoomerAMG); `PressureSolver` explains them."""
+    return {"ksp_type": "fgmres", "ksp_gmres_restart": "50", "ksp_rtol": repr(rtol), "ksp_atol": "1e-50",
+            "ksp_max_it": str(max_it), "pc_type": "hypre", "mat_no_inode": "true", **HYPRE_DEFAULTS}
+
+
 # Options this module put in the PETSc database (not the user's): a later solver may replace them.
 _OWN_OPTIONS: set[str] = set()
 
@@ -97,8 +104,7 @@ class PressureSolver:
         # (plain right-preconditioned GMRES stopped on "recursion residual far from computed").
         # mat_no_inode: PETSc looks for runs of rows with equal columns (I-nodes) at every assembly; SPH rows
         # have none ("not using I-node routines"), and the search costs milliseconds (docs/validation.md).
-        defaults = {"ksp_type": "fgmres", "ksp_gmres_restart": "50", "ksp_rtol": repr(rtol), "ksp_atol": "1e-50",
-                    "ksp_max_it": str(max_it), "pc_type": "hypre", "mat_no_inode": "true", **HYPRE_DEFAULTS}
+        defaults = solver_options(rtol, max_it)
         # The smoother options act together: PETSc applies relax_type_all before down/up, so a user's
         # relax_type_all (or any one of the group) leaves the whole group to the user.
         user_smoother = any(opts.hasName(key) and key not in _OWN_OPTIONS for key in SMOOTHER_OPTIONS)
