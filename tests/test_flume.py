@@ -111,8 +111,8 @@ def _gauges(length: float, end: dict) -> dict:
 @pytest.fixture(scope="module")
 def reference_flume():
     """The same wave in an 8 m flume (its end wall's reflection comes back past 20 d only after 13 s),
-    run twice: the second time with ksp_rtol 1e-9 instead of 1e-8, a change at the level of the PPE's
-    own error that lets the particle-scale noise behind the wave decorrelate as any change of the
+    run twice: the second time with ksp_rtol 1e-9 instead of the scheme's 1e-5, a change within the PPE's
+    tolerance that lets the particle-scale noise behind the wave decorrelate as any change of the
     scene would."""
     return (_gauges(8.0, {"damping": None}), _gauges(8.0, {"damping": None, "solver.ksp_rtol": 1e-9}))
 
