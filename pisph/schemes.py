@@ -167,9 +167,9 @@ PISPH = Scheme(
     ppe_source="divergence_free", laplacian="corrected", gradient_floor=0.4, surface_detection="density_or_umbrella",
     operator_positions="filtered", position_update="projected", noise_damping=2.0,
     shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
-    # The PPE to 1e-5: the density correction takes what the solve leaves of the density error, so the tighter 1e-8
-    # buys nothing measurable (two flumes at 1e-5 and 1e-8 agree behind the wave within 0.06 % of A, bench/
-    # flume_reflection.py; the breakwater's and the porous bed's errors do not move: docs/accuracy-vs-cost.md).
+    # The PPE to 1e-5: the density correction takes what the solve leaves of the density error, so a tighter
+    # tolerance buys nothing measurable on the flume, the breakwater or the porous bed (bench/flume_reflection.py,
+    # tests/test_flume.py::test_two_equivalent_runs_agree_behind_the_wave; docs/validation.md#the-pressure-solve).
     ksp_rtol=1.0e-5,
 )
 
