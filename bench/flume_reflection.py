@@ -6,9 +6,10 @@ the two numbers of tests/test_flume.py (`test_absorbing_end_wall_takes_the_wave`
 
 One rank, about 2.5 minutes: the 8 m reference flume twice (the scheme's ksp_rtol and --twin-rtol, as the tests do
 with 1e-9; another --twin-rtol measures what a change of the PPE's tolerance moves behind the wave) and the 4 m
-flume with the absorbing wall (A/d = 0.2, dx = d/10). Per gauge (15 and 20 d): the incident crest, the smoothed reflected height
-and the smoothed difference between the two reference runs, each also as a share of the smoothed incident crest.
-The measurement is the tests' own (`_reflection`, `_measure`). A diagnostic: it never fails on a number.
+flume with the absorbing wall (A/d = 0.2, dx = d/10). Per gauge (15 and 20 d): the incident crest, the smoothed
+reflected height and the smoothed difference between the two reference runs, each also as a share of the smoothed
+incident crest. The measurement is the tests' own (`_reflection`, `_measure`). A diagnostic: it never fails on a
+number.
 """
 from __future__ import annotations
 
