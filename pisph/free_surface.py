@@ -152,3 +152,29 @@ def unanchored_clusters(offsets, indices, x, z, kind, surface, radius, n_owned):
         if kind[a] == FLUID and not anchored[_root(parent, a)]:
             out[a] = True
     return out
+
+
+@njit(cache=True)
+def unsupported(offsets, indices, x, z, kind, surface, radius, n_out):
+    """Fluid particles a < n_out with no fluid neighbour of unknown pressure (not a surface particle) within
+    `radius`: a film on a wall, or a droplet.
+
+    Such a particle that is not a surface particle already (walls fill its density, and the umbrella scan leaves
+    particles by a wall to the density test) becomes one (`Projection.advance`): its PPE row sees only P = 0
+    neighbours and walls whose pressure follows its own, and in a dam break such rows pushed particles of a film
+    up a wall at 50-100 g. A surface particle of this kind is in free fall, P = 0 throughout, and the wall
+    condition does not continue a hydrostatic gradient from it (`wall_pressure.wall_weights`)."""
+    out = np.zeros(n_out, np.bool_)
+    for a in range(n_out):
+        if kind[a] != FLUID:
+            continue
+        supported = False
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if b == a or kind[b] != FLUID or surface[b]:
+                continue
+            if (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 < radius * radius:
+                supported = True
+                break
+        out[a] = not supported
+    return out

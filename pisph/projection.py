@@ -30,7 +30,7 @@ import logging
 import numpy as np
 
 from . import operators
-from .free_surface import detect_free_surface, open_umbrella, unanchored_clusters
+from .free_surface import detect_free_surface, open_umbrella, unanchored_clusters, unsupported
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, build_neighbour_list, within
 from .geometry import open_region
@@ -126,8 +126,9 @@ class Projection:
         with self.timers.stage("operators"):
             spray = unanchored_clusters(near_g.offsets, near_g.indices, xg, zg, p.kind, surface, self.support, n)
         [surface] = self._local(total, surface[:n] | spray)
+        surface, film = self.films(p, near_g, xg, zg, surface, n)
         with self.timers.stage("operators"):
-            weight_sum, wall_constant = self.wall_condition(p, near_g, xg, zg, surface, dt)
+            weight_sum, wall_constant = self.wall_condition(p, near_g, xg, zg, surface, film, dt)
         pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p,
                                n)
         if self.interface is not None:
@@ -187,6 +188,19 @@ class Projection:
             smoothed = self.interface.smooth(nl, x, z, pressure, gx, gz, band, surface, self.h, self.kernel, n)
         [pressure] = self._local(len(p), smoothed)
         return pressure
+
+    def films(self, p, nl, x, z, surface, n):
+        """(surface, film) of owned and halo particles: a fluid particle with no interior fluid neighbour within the
+        support (a film on a wall, a droplet; `free_surface.unsupported`) is a surface particle, P = 0, and a film
+        particle, in free fall: the wall condition takes no hydrostatic term from it."""
+        total = len(p)
+        with self.timers.stage("operators"):
+            lonely = unsupported(nl.offsets, nl.indices, x, z, p.kind, surface, self.support, n)
+        [surface] = self._local(total, surface[:n] | lonely)
+        with self.timers.stage("operators"):
+            film = surface[:n] & unsupported(nl.offsets, nl.indices, x, z, p.kind, surface, self.support, n)
+        [film] = self._local(total, film)
+        return surface, film
 
     def free_surface(self, p, nl, x_star, z_star, rho_star, n) -> np.ndarray:
         """Surface particles of the owned fluid: rho* < ratio rho0 (section 5.1), and with the umbrella
@@ -251,15 +265,16 @@ class Projection:
                 np.where(fluid, anchor[1] + beta_dt * (w_star - mean_w), anchor[1]))
 
     # -- the wall condition --------------------------------------------------------------
-    def wall_condition(self, p, nl, x, z, surface, dt):
+    def wall_condition(self, p, nl, x, z, surface, film, dt):
         """(weight_sum, wall_constant) of the Neumann wall condition at (x, z), with what each moving body
-        makes of it (`bodies.Piston.wall_condition`)."""
+        makes of it (`bodies.Piston.wall_condition`); no hydrostatic term from the film particles (in free fall,
+        `free_surface.unsupported`)."""
         u, normal_x, normal_z, impact = p.u, p.normal_x, p.normal_z, self._impact_weights(p, surface)
         for body in self.bodies:
             u, normal_x, normal_z, impact = body.wall_condition(p, u, normal_x, normal_z, impact)
         physics = self.scene.physics
         return wall_weights(nl.offsets, nl.indices, x, z, u, p.w, p.kind, normal_x, normal_z, physics.rho0,
-                            physics.gravity, dt, self.h, self.kernel, impact)
+                            physics.gravity, dt, self.h, self.kernel, impact, np.where(film, 0.0, 1.0))
 
     def _impact_weights(self, p: Particles, surface: np.ndarray) -> np.ndarray:
         """Weights of the impact term in the wall pressure, per wall and per fluid particle: a pair counts
@@ -309,7 +324,7 @@ class Projection:
                 source = self._compatible(source, p, n, surface)
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
-                                                     np.zeros(len(p)))
+                                                     np.zeros(len(p)), np.zeros(len(p)))
         q = self._solve(p, nl, p.x, p.z, volume, coefficient, surface, source, weight_sum, wall_constant, None, n,
                         follow=True, rtol=self.scheme.correction_rtol)
         with self.timers.stage("operators"):

@@ -1,15 +1,24 @@
-"""Fickian particle shifting, off unless a scene asks (`[shifting] enabled = true`).
+"""Fickian particle shifting, for the schemes that have it (`schemes.Scheme.shifting_coefficient`).
 
 Lind, Xu, Stansby & Rogers (2012), J. Comput. Phys. 231: particles move down
 the gradient of particle concentration C = sum_b V_b W_ab,
 
-    dr_a = -D grad C_a,   D = A h max(|u_a|, U_ref) dt   (Skillen et al. 2013 local form;
-                                                      U_ref > 0 keeps fluid at rest regular too),
+    dr_a = -D grad C_a,   D = A h |u_a| dt   (Skillen et al. 2013 local form),
 
 with the tensile term (1 + 0.2 (W_ab / W(dx))^4) inside the gradient sum. At the free
 surface (surface particles and their neighbours) the component normal to the
 surface is removed, n = grad C / |grad C| without the tensile term. Velocities are
 carried along by a first-order Taylor step u_a += (grad u)_a . dr_a.
+
+Near walls and in spray (as Khayyer, Gotoh & Shimizu 2017 keep their optimized shifting off splashed
+particles):
+- a surface particle with no interior fluid neighbour (a film on a wall, a droplet) is not shifted: its
+  concentration gradient is the wall's or its few neighbours', not a disorder of the fluid;
+- the part of a shift into a wall, dr . n_s < 0 for the unit normal n_s (into the fluid) of any solid
+  particle s within 2h, is removed: a shift never carries a particle towards a wall;
+- grad u is taken over the fluid neighbours only. With the walls' no-slip value in it, grad u next to a
+  wall is |u| / dx (a boundary layer the particles do not resolve), and a shift of 0.2 dx changed the
+  velocity of fluid sliding along a wall by a fifth in one step.
 """
 from __future__ import annotations
 
@@ -24,7 +33,7 @@ from .particles import FLUID
 
 @njit(cache=True)
 def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface, h, kernel, dx,
-                    coefficient, dt, max_shift, n_out, reference_speed=0.0):
+                    coefficient, dt, max_shift, n_out, normal_x, normal_z):
     """Shifted positions and velocities (new arrays) of fluid particles a < n_out."""
     w_dx = kernel_value(dx, h, kernel)
     new_x = x[:n_out].copy()
@@ -37,6 +46,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
         cx = cz = nx = nz = 0.0
         dudx = dudz = dwdx = dwdz = 0.0
         near_surface = free_surface[a]
+        supported = False  # a fluid neighbour of unknown pressure (not a surface particle) in the support
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
             rx = x[a] - x[b]
@@ -55,11 +65,17 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             cz += vb * tensile * gz
             nx += vb * gx
             nz += vb * gz
+            if kind[b] != FLUID:
+                continue
+            if b != a and not free_surface[b]:
+                supported = True
             dudx += vb * (u[b] - u[a]) * gx
             dudz += vb * (u[b] - u[a]) * gz
             dwdx += vb * (w[b] - w[a]) * gx
             dwdz += vb * (w[b] - w[a]) * gz
-        diffusion = coefficient * h * max(math.sqrt(u[a] ** 2 + w[a] ** 2), reference_speed) * dt
+        if free_surface[a] and not supported:
+            continue
+        diffusion = coefficient * h * math.sqrt(u[a] ** 2 + w[a] ** 2) * dt
         sx = -diffusion * cx
         sz = -diffusion * cz
         if near_surface:
@@ -70,6 +86,14 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
                 normal = sx * nx + sz * nz
                 sx -= normal * nx
                 sz -= normal * nz
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if kind[b] == FLUID or (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 >= 4.0 * h * h:
+                continue
+            into = sx * normal_x[b] + sz * normal_z[b]
+            if into < 0.0:
+                sx -= into * normal_x[b]
+                sz -= into * normal_z[b]
         length = math.sqrt(sx * sx + sz * sz)
         if length > max_shift:
             sx *= max_shift / length

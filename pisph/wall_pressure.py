@@ -33,8 +33,15 @@ from .particles import FLUID
 
 
 @njit(cache=True)
-def wall_weights(offsets, indices, x, z, u, w, kind, normal_x, normal_z, rho0, gravity, dt, h, kernel, impact):
+def wall_weights(offsets, indices, x, z, u, w, kind, normal_x, normal_z, rho0, gravity, dt, h, kernel, impact,
+                 hydrostatic):
     """(weight_sum, wall_constant) of every solid particle; zeros for fluid.
+
+    hydrostatic[f]: weight (0 or 1) of the term rho0 g (z_f - z_s) for fluid particle f. A surface particle with no
+    interior fluid neighbour (a film or a droplet on a wall, `free_surface.unsupported`) is in free fall, P = 0
+    throughout; continued hydrostatically into the wall, its own P = 0 gives the wall the gradient rho0 g that,
+    through the corrected gradient, cancels gravity on it exactly, and such particles slid up the walls of a dam
+    break at constant speed. Every fluid particle of a still tank has 1: the hydrostatic field is kept exactly.
 
     u, w: velocities at the start of the step (the wall's for solid particles); impact: the
     weight of the impact term of the pair (s, f) is max(impact[s], impact[f]), so it can be set per
@@ -55,7 +62,8 @@ def wall_weights(offsets, indices, x, z, u, w, kind, normal_x, normal_z, rho0, g
             total += wv
             approach = -((u[f] - u[s]) * normal_x[s] + (w[f] - w[s]) * normal_z[s])
             depth = (x[f] - x[s]) * normal_x[s] + (z[f] - z[s]) * normal_z[s]
-            lift += wv * rho0 * (gravity * (z[f] - z[s]) + max(impact[s], impact[f]) * approach / dt * depth)
+            lift += wv * rho0 * (hydrostatic[f] * gravity * (z[f] - z[s])
+                                 + max(impact[s], impact[f]) * approach / dt * depth)
         weight_sum[s] = total
         if total > 0.0:
             constant[s] = lift / total

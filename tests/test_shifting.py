@@ -1,11 +1,11 @@
-"""Fickian particle shifting (Lind et al. 2012), off unless a scene asks for it."""
+"""Fickian particle shifting (Lind et al. 2012), a stage of the schemes that have it."""
 import numpy as np
 
 import pisph
 from conftest import scheme_variant
 from pisph.kernels import CUBIC_SPLINE
 from pisph.neighbours import build_neighbour_list
-from pisph.particles import FLUID
+from pisph.particles import FLUID, WALL
 from pisph.shifting import shift_particles
 from conftest import lattice
 
@@ -18,7 +18,8 @@ def _shift(x, z, u, w, surface=None):
     n = x.size
     surface = np.zeros(n, np.bool_) if surface is None else surface
     return shift_particles(nl.offsets, nl.indices, x, z, u, w, np.full(n, 1000 * DX * DX), np.full(n, 1000.0),
-                           np.full(n, FLUID, np.int8), surface, h, CUBIC_SPLINE, DX, 2.0, 1e-3, 0.2 * DX, n)
+                           np.full(n, FLUID, np.int8), surface, h, CUBIC_SPLINE, DX, 2.0, 1e-3, 0.2 * DX, n,
+                           np.zeros(n), np.zeros(n))
 
 
 def test_uniform_lattice_does_not_move_and_a_crowded_particle_moves_out():
@@ -47,6 +48,44 @@ def test_free_surface_particles_move_only_along_the_surface():
     _, new_z, _, _ = _shift(x2, z2, u, w, surface=top)
     # the normal here is about z: the shift of the surface particles is mostly horizontal
     assert np.abs(new_z - z2)[top].max() < 0.05 * DX
+
+
+def _shift_by_a_wall(wall_normal: float):
+    """A lattice of fluid, moving along x at 1 m/s, 1.5 dx above three rows of wall particles at rest with normal
+    (0, wall_normal); the fluid's shifted (x, z, u, w) and its (x, z) before."""
+    x, z = lattice(20, DX)
+    fluid = z.size
+    wx, wz = np.meshgrid(np.arange(20) * DX + 0.5 * DX, -np.arange(3) * DX - DX)  # top wall row 1.5 dx below
+    x, z = np.concatenate([x, wx.ravel()]), np.concatenate([z, wz.ravel()])
+    n = x.size
+    kind = np.full(n, FLUID, np.int8)
+    kind[fluid:] = WALL
+    u = np.where(kind == FLUID, 1.0, 0.0)
+    h = 1.3 * DX
+    nl = build_neighbour_list(x, z, 2 * h)
+    shifted = shift_particles(nl.offsets, nl.indices, x, z, u, np.zeros(n), np.full(n, 1000 * DX * DX),
+                              np.full(n, 1000.0), kind, np.zeros(n, np.bool_), h, CUBIC_SPLINE, DX, 2.0, 1e-3,
+                              0.2 * DX, fluid, np.zeros(n), np.where(kind == WALL, wall_normal, 0.0))
+    return shifted, (x[:fluid], z[:fluid])
+
+
+def test_a_shift_never_carries_a_particle_towards_a_wall():
+    # 1.5 dx from the wall the first fluid row lacks neighbours below: its concentration gradient points into the
+    # wall. With the wall's normal the shift keeps only the part along the wall; without it (normal 0) the row
+    # would move down, which shows the configuration tests the rule.
+    (_, new_z, _, _), (_, z) = _shift_by_a_wall(1.0)
+    (_, free_z, _, _), _ = _shift_by_a_wall(0.0)
+    first = z < 0.5 * DX + 1e-12
+    assert np.all(free_z[first] < z[first] - 1e-3 * DX)
+    assert np.all(new_z[first] >= z[first] - 1e-15)
+
+
+def test_a_shift_carries_the_velocity_by_the_fluid_s_gradient_not_the_wall_s_no_slip():
+    # the fluid moves uniformly at 1 m/s over walls at rest: grad u over the fluid neighbours is 0, so a particle
+    # shifted towards the wall (normal 0: the shift is not cut) keeps its velocity; with the walls' u = 0 in
+    # grad u it would be slowed by |u| / dx times the shift
+    (_, _, new_u, new_w), _ = _shift_by_a_wall(0.0)
+    assert np.abs(new_u - 1.0).max() < 1e-12 and np.abs(new_w).max() < 1e-12
 
 
 def test_shifting_is_a_stage_only_when_asked():
