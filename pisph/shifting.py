@@ -16,9 +16,11 @@ particles):
   concentration gradient is the wall's or its few neighbours', not a disorder of the fluid;
 - the part of a shift into a wall, dr . n_s < 0 for the unit normal n_s (into the fluid) of any solid
   particle s within 2h, is removed: a shift never carries a particle towards a wall;
-- grad u is taken over the fluid neighbours only. With the walls' no-slip value in it, grad u next to a
-  wall is |u| / dx (a boundary layer the particles do not resolve), and a shift of 0.2 dx changed the
-  velocity of fluid sliding along a wall by a fifth in one step.
+- grad u is taken over the fluid neighbours only, renormalised (L sum_b V_b (u_b - u_a) grad_a W_ab with the
+  fluid neighbours' M of `operators.pressure_gradient_corrected`, its eigenvalues floored at `min_eigenvalue`).
+  With the walls' no-slip value in it, grad u next to a wall is |u| / dx (a boundary layer the particles do
+  not resolve), and a shift of 0.2 dx changed the velocity of fluid sliding along a wall by a fifth in one
+  step; without the renormalisation the fluid-only sum is one-sided at a wall and under the surface.
 """
 from __future__ import annotations
 
@@ -28,12 +30,14 @@ import numpy as np
 
 from .jit import njit
 from .kernels import kernel_derivative, kernel_value
+from .operators import _floored_inverse
 from .particles import FLUID
 
 
 @njit(cache=True)
 def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface, h, kernel, dx,
-                    coefficient, dt, max_shift, n_out, normal_x, normal_z):
+                    coefficient, dt, max_shift, n_out, normal_x, normal_z,
+                    min_eigenvalue):
     """Shifted positions and velocities (new arrays) of fluid particles a < n_out."""
     w_dx = kernel_value(dx, h, kernel)
     new_x = x[:n_out].copy()
@@ -45,6 +49,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             continue
         cx = cz = nx = nz = 0.0
         dudx = dudz = dwdx = dwdz = 0.0
+        m11 = m12 = m22 = 0.0
         near_surface = free_surface[a]
         supported = False  # a fluid neighbour of unknown pressure (not a surface particle) in the support
         for k in range(offsets[a], offsets[a + 1]):
@@ -73,6 +78,9 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             dudz += vb * (u[b] - u[a]) * gz
             dwdx += vb * (w[b] - w[a]) * gx
             dwdz += vb * (w[b] - w[a]) * gz
+            m11 -= vb * dw / r * rx * rx
+            m12 -= vb * dw / r * rx * rz
+            m22 -= vb * dw / r * rz * rz
         if free_surface[a] and not supported:
             continue
         diffusion = coefficient * h * math.sqrt(u[a] ** 2 + w[a] ** 2) * dt
@@ -100,6 +108,10 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             sz *= max_shift / length
         new_x[a] += sx
         new_z[a] += sz
-        new_u[a] += dudx * sx + dudz * sz
-        new_w[a] += dwdx * sx + dwdz * sz
+        l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
+        # (grad u) dr with grad u = G L: G L dr
+        lx = l11 * sx + l12 * sz
+        lz = l12 * sx + l22 * sz
+        new_u[a] += dudx * lx + dudz * lz
+        new_w[a] += dwdx * lx + dwdz * lz
     return new_x, new_z, new_u, new_w

@@ -308,7 +308,8 @@ class Simulation:
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,
                                          np.full(len(p), sc.physics.rho0), p.kind, p.free_surface, sc.h,
                                          self.projection.kernel, sc.dx, scheme.shifting_coefficient, dt,
-                                         scheme.shifting_max_fraction * sc.dx, n, p.normal_x, p.normal_z)
+                                         scheme.shifting_max_fraction * sc.dx, n, p.normal_x, p.normal_z,
+                                         scheme.gradient_floor)
             p.x[:n], p.z[:n], p.u[:n], p.w[:n] = x, z, u, w
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo_positions(p.x, p.z, p.u, p.w)

@@ -19,7 +19,7 @@ def _shift(x, z, u, w, surface=None):
     surface = np.zeros(n, np.bool_) if surface is None else surface
     return shift_particles(nl.offsets, nl.indices, x, z, u, w, np.full(n, 1000 * DX * DX), np.full(n, 1000.0),
                            np.full(n, FLUID, np.int8), surface, h, CUBIC_SPLINE, DX, 2.0, 1e-3, 0.2 * DX, n,
-                           np.zeros(n), np.zeros(n))
+                           np.zeros(n), np.zeros(n), 0.4)
 
 
 def test_uniform_lattice_does_not_move_and_a_crowded_particle_moves_out():
@@ -50,9 +50,10 @@ def test_free_surface_particles_move_only_along_the_surface():
     assert np.abs(new_z - z2)[top].max() < 0.05 * DX
 
 
-def _shift_by_a_wall(wall_normal: float):
-    """A lattice of fluid, moving along x at 1 m/s, 1.5 dx above three rows of wall particles at rest with normal
-    (0, wall_normal); the fluid's shifted (x, z, u, w) and its (x, z) before."""
+def _shift_by_a_wall(wall_normal: float, shear: float = 0.0, floor: float = 0.4):
+    """A lattice of fluid, moving along x at 1 + shear z m/s, 1.5 dx above three rows of wall particles at rest with
+    normal (0, wall_normal), grad u's eigenvalue floor `floor`; the fluid's shifted (x, z, u, w) and its (x, z)
+    before."""
     x, z = lattice(20, DX)
     fluid = z.size
     wx, wz = np.meshgrid(np.arange(20) * DX + 0.5 * DX, -np.arange(3) * DX - DX)  # top wall row 1.5 dx below
@@ -60,12 +61,12 @@ def _shift_by_a_wall(wall_normal: float):
     n = x.size
     kind = np.full(n, FLUID, np.int8)
     kind[fluid:] = WALL
-    u = np.where(kind == FLUID, 1.0, 0.0)
+    u = np.where(kind == FLUID, 1.0 + shear * z, 0.0)
     h = 1.3 * DX
     nl = build_neighbour_list(x, z, 2 * h)
     shifted = shift_particles(nl.offsets, nl.indices, x, z, u, np.zeros(n), np.full(n, 1000 * DX * DX),
                               np.full(n, 1000.0), kind, np.zeros(n, np.bool_), h, CUBIC_SPLINE, DX, 2.0, 1e-3,
-                              0.2 * DX, fluid, np.zeros(n), np.where(kind == WALL, wall_normal, 0.0))
+                              0.2 * DX, fluid, np.zeros(n), np.where(kind == WALL, wall_normal, 0.0), floor)
     return shifted, (x[:fluid], z[:fluid])
 
 
@@ -86,6 +87,21 @@ def test_a_shift_carries_the_velocity_by_the_fluid_s_gradient_not_the_wall_s_no_
     # grad u it would be slowed by |u| / dx times the shift
     (_, _, new_u, new_w), _ = _shift_by_a_wall(0.0)
     assert np.abs(new_u - 1.0).max() < 1e-12 and np.abs(new_w).max() < 1e-12
+
+
+def test_the_fluid_s_grad_u_of_a_shift_is_renormalised_by_a_wall():
+    # a linear shear u = 1 + 50 z over walls at rest: the first row, which has no fluid below it, is shifted
+    # towards the wall (normal 0: the shift is not cut) and must take u at its new height, exactly for a linear
+    # field with the renormalised fluid-only grad u (to round-off); with the renormalisation floored away
+    # (floor 1.0) the one-sided sum misses part of du/dz, which shows the row tests the rule. The row's two end
+    # particles, whose support is also cut at the side, have an eigenvalue under the floor 0.4: left out.
+    (_, new_z, new_u, _), (x, z) = _shift_by_a_wall(0.0, shear=50.0)
+    (_, plain_z, plain_u, _), _ = _shift_by_a_wall(0.0, shear=50.0, floor=1.0)
+    first = (z < 0.5 * DX + 1e-12) & (x > DX) & (x < 19 * DX)
+    assert np.all(new_z[first] < z[first] - 1e-3 * DX)
+    assert np.abs(new_u - (1.0 + 50.0 * z))[first].max() > 1e-4  # the shift moved them through the shear
+    assert np.abs(new_u - (1.0 + 50.0 * new_z))[first].max() < 1e-12
+    assert np.abs(plain_u - (1.0 + 50.0 * plain_z))[first].max() > 1e-5
 
 
 def test_shifting_is_a_stage_only_when_asked():
