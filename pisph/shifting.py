@@ -52,6 +52,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
         m11 = m12 = m22 = 0.0
         near_surface = free_surface[a]
         supported = False  # a fluid neighbour of unknown pressure (not a surface particle) in the support
+        by_wall = False  # a solid within 2h
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
             rx = x[a] - x[b]
@@ -71,6 +72,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             nx += vb * gx
             nz += vb * gz
             if kind[b] != FLUID:
+                by_wall = by_wall or r < 2.0 * h
                 continue
             if b != a and not free_surface[b]:
                 supported = True
@@ -94,7 +96,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
                 normal = sx * nx + sz * nz
                 sx -= normal * nx
                 sz -= normal * nz
-        for k in range(offsets[a], offsets[a + 1]):
+        for k in range(offsets[a], offsets[a + 1] if by_wall else offsets[a]):
             b = indices[k]
             if kind[b] == FLUID or (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 >= 4.0 * h * h:
                 continue

@@ -80,12 +80,13 @@ def test_dam_break_stays_bounded_at_the_extremes(overrides):
     assert max(row["kinetic_energy"] for row in sim.history) < potential
 
 
+@pytest.mark.slow
 def test_the_default_scheme_runs_the_dam_break_through_the_impact_and_the_run_up():
     # 20 across to T = t sqrt(2 g / a) = 8, past the wall impact (T ~ 3) and the run-up. Before films on walls fell
     # freely and shifting kept off walls (`free_surface.unsupported`, `shifting.py`), the `pisph` scheme blew up
     # here at T = 5.1 (a particle at 66 m/s, single particles sliding up the side walls). Bounds: the largest speed
-    # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 5.9 m/s, the run-up jet); the energy
-    # within 3 % of the initial (measured peak 1.022 at T = 2.2, while the column collapses: the amplified gradient
+    # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 5.1 m/s, the run-up jet); the energy
+    # within 3 % of the initial (measured peak 1.021 at T = 2.1, while the column collapses: the amplified gradient
     # of surface particles; the issue asks for no gain at all, which is not met: docs/validation.md#dam_break).
     g = 9.81
     scene, sim = _run(dx=COLUMN / 20, t_end=8.0 / math.sqrt(2 * g / COLUMN), scheme="pisph")
