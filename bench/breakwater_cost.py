@@ -3,7 +3,9 @@
 a first run pays (a second run reads numba's cache).
 
     .venv/bin/python bench/breakwater_cost.py [--ranks 2] [--t-end 8.0] [--dx 0.005] [--cold-t-end 0.05]
-                                              [--json bench/breakwater_cost.json]
+                                              [--json bench/breakwater_cost.json] [--out DIR] [key=value ...]
+
+key=value: scene overrides of the case (courant=0.3, ...); --out keeps the run's output (gauges, summary) there.
 
 1. Cold and warm start: the case to --cold-t-end twice, the first time with an empty numba cache
    (NUMBA_CACHE_DIR in a fresh folder), the second with the cache it left; the difference is the compilation.
@@ -67,22 +69,26 @@ def main() -> None:
     parser.add_argument("--dx", type=float, default=0.005)
     parser.add_argument("--cold-t-end", type=float, default=0.05)
     parser.add_argument("--json", default=str(ROOT / "bench" / "breakwater_cost.json"))
+    parser.add_argument("--out", help="keep the run's output in this folder (default: a temporary one)")
+    parser.add_argument("overrides", nargs="*", help="key=value scene overrides, e.g. courant=0.3")
     args = parser.parse_args()
-    base = [f"dx={args.dx}"]
+    base = [f"dx={args.dx}", *args.overrides]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         cache = {"NUMBA_CACHE_DIR": str(tmp / "numba_cache")}
         cold, _ = _run(args.ranks, [*base, f"t_end={args.cold_t_end}"], tmp / "cold", cache, [])
         warm, _ = _run(args.ranks, [*base, f"t_end={args.cold_t_end}"], tmp / "warm", cache, [])
-        wall, stdout = _run(args.ranks, [*base, f"t_end={args.t_end}"], tmp / "run", cache, ["-log_view"])
-        summary = json.loads((tmp / "run" / "summary.json").read_text())
+        run = Path(args.out).resolve() if args.out else tmp / "run"
+        wall, stdout = _run(args.ranks, [*base, f"t_end={args.t_end}"], run, cache, ["-log_view"])
+        summary = json.loads((run / "summary.json").read_text())
     steps, particles = summary["steps"], summary["n_particles"]
     stages = {k: 1e3 * v / steps for k, v in summary["stage_seconds"].items()}
     stages["other"] = stages.get("other", 0.0) + 1e3 * summary["wall_seconds"] / steps - sum(stages.values())
     result = {
         "machine": f"{platform.node()} ({os.cpu_count()} CPUs, {platform.processor() or platform.machine()})",
         "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
-        "ranks": args.ranks, "dx": args.dx, "t_end": args.t_end, "particles": particles, "steps": steps,
+        "ranks": args.ranks, "dx": args.dx, "overrides": args.overrides, "t_end": args.t_end, "particles": particles,
+        "steps": steps,
         "wall_seconds_command": wall, "wall_seconds_run": summary["wall_seconds"],
         "ms_per_step": 1e3 * summary["wall_seconds"] / steps,
         "us_per_particle_step": 1e6 * summary["wall_seconds"] / steps / particles,
