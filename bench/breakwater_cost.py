@@ -21,13 +21,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import re
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine import stamp
 
 ROOT = Path(__file__).resolve().parent.parent
 EVENTS = ("KSPSolve", "KSPSetUp", "PCSetUp", "PCApply", "MatMult", "MatAssemblyBegin", "MatAssemblyEnd", "VecMDot",
@@ -85,8 +86,7 @@ def main() -> None:
     stages = {k: 1e3 * v / steps for k, v in summary["stage_seconds"].items()}
     stages["other"] = stages.get("other", 0.0) + 1e3 * summary["wall_seconds"] / steps - sum(stages.values())
     result = {
-        "machine": f"{platform.node()} ({os.cpu_count()} CPUs, {platform.processor() or platform.machine()})",
-        "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
+        **stamp(),
         "ranks": args.ranks, "dx": args.dx, "overrides": args.overrides, "t_end": args.t_end, "particles": particles,
         "steps": steps,
         "wall_seconds_command": wall, "wall_seconds_run": summary["wall_seconds"],

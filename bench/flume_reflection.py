@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
-import time
 from pathlib import Path
+
+from machine import stamp
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -42,8 +41,7 @@ def main() -> None:
                        "reflected_percent": 100 * reflected / incident, "twin_percent": 100 * noise / incident}
         print(f"{gauge:6s} {crest:10.5f} {reflected:10.5f} {rows[gauge]['reflected_percent']:6.2f} {noise:10.5f} "
               f"{rows[gauge]['twin_percent']:6.2f}")
-    result = {"machine": f"{platform.node()} ({os.cpu_count()} CPUs, {platform.processor() or platform.machine()})",
-              "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "twin_rtol": args.twin_rtol, "gauges": rows}
+    result = {**stamp(), "twin_rtol": args.twin_rtol, "gauges": rows}
     Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {args.json}")
 

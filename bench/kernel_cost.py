@@ -15,11 +15,11 @@ import collections
 import importlib
 import pkgutil
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
+
+from machine import stamp
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -79,8 +79,7 @@ def main() -> None:
         print(f"{name:32s} {ms:8.2f} {calls[name] / args.steps:10.1f}")
     rest = step_ms - sum(per_step.values())
     print(f"{'(everything else)':32s} {rest:8.2f}")
-    result = {"machine": f"{platform.node()} ({os.cpu_count()} CPUs, {platform.processor() or platform.machine()})",
-              "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "dx": args.dx, "t_start": args.t_start,
+    result = {**stamp(), "dx": args.dx, "t_start": args.t_start,
               "steps": args.steps, "particles": sim.n_owned, "step_ms": step_ms, "loops_ms_per_step": per_step,
               "calls_per_step": {name: calls[name] / args.steps for name in per_step}, "rest_ms_per_step": rest}
     Path(args.json).write_text(json.dumps(result, indent=1) + "\n")

@@ -1,0 +1,78 @@
+"""The 2:1 dam break's energy under a scheme or a variant of it: the largest (kinetic + potential) energy over the
+initial, where it peaks, what is left, the largest speed, and whether the run reached T = t sqrt(2 g / a) = 8.
+
+    .venv/bin/python bench/dam_break_energy.py [--scheme pisph] [--across 20] [--courant 0.2] [--t-end 8]
+                                               [--json bench/dam_break_energy.json] [choice=value ...]
+
+choice=value: a change of the scheme's choices (`schemes.scheme_variant`), e.g. laplacian=standard,
+gradient_floor=1.0, noise_damping=none. One rank; 20 across takes about a minute. The issue asks the default scheme
+for no energy above the initial at 20, 40 and 80 across to T = 8. A diagnostic: it never fails on a number.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from machine import stamp
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+GRAVITY = 9.81
+
+
+def _value(text: str):
+    """A choice's value from the command line: none, a number or a string."""
+    if text.lower() == "none":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scheme", default="pisph")
+    parser.add_argument("--across", type=int, default=20, help="particles across the column's width a")
+    parser.add_argument("--courant", type=float, default=0.2)
+    parser.add_argument("--t-end", type=float, default=8.0, help="in T = t sqrt(2 g / a)")
+    parser.add_argument("--json", default=str(ROOT / "bench" / "dam_break_energy.json"))
+    parser.add_argument("changes", nargs="*", help="choice=value changes of the scheme")
+    args = parser.parse_args()
+    import pisph
+    from pisph.errors import SimulationError
+    from pisph.schemes import scheme_variant
+    changes = {key: _value(value) for key, value in (c.split("=", 1) for c in args.changes)}
+    scheme = scheme_variant(args.scheme, **changes) if changes else {"scheme": args.scheme}
+    block = pisph.load_case("dam_break").fluid[0]
+    column = block.x_max - block.x_min  # a
+    scale = math.sqrt(2 * GRAVITY / column)  # T = t scale
+    scene = pisph.load_case("dam_break", dx=column / args.across, t_end=args.t_end / scale, courant=args.courant,
+                            **scheme)
+    sim = pisph.Simulation(scene)
+    failure = None
+    try:
+        sim.run()
+    except SimulationError as exc:
+        failure = str(exc)
+    start = sim.initial_diagnostics["potential_energy"]
+    energy = [(row["kinetic_energy"] + row["potential_energy"]) / start for row in sim.history]
+    peak = max(range(len(energy)), key=energy.__getitem__)
+    result = {**stamp(), "scheme": args.scheme, "changes": changes, "across": args.across, "courant": args.courant,
+              "T_reached": sim.time * scale, "steps": sim.step_count, "peak_energy": energy[peak],
+              "peak_T": sim.history[peak]["time"] * scale, "final_energy": energy[-1],
+              "max_speed": max(row["max_speed"] for row in sim.history), "failure": failure}
+    label = args.scheme + (f" {changes}" if changes else "")
+    print(f"{label}, {args.across} across, courant {args.courant}: reached T = "
+          f"{result['T_reached']:.2f} in {sim.step_count} steps; energy at most {result['peak_energy']:.4f} of the "
+          f"initial (T = {result['peak_T']:.2f}), {result['final_energy']:.4f} at the end; largest speed "
+          f"{result['max_speed']:.2f} m/s" + (f"; {failure}" if failure else ""))
+    Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
