@@ -5,7 +5,8 @@ initial, where it peaks, what is left, the largest speed, and whether the run re
                                                [--json bench/dam_break_energy.json] [choice=value ...]
 
 choice=value: a change of the scheme's choices (`schemes.scheme_variant`), e.g. laplacian=standard,
-gradient_floor=1.0, noise_damping=none. One rank; 20 across takes about a minute. The issue asks the default scheme
+gradient_floor=1.0, noise_damping=none. On one rank 20 across takes about a minute; under `mpirun -n 2` rank 0
+reports. The issue asks the default scheme
 for no energy above the initial at 20, 40 and 80 across to T = 8. A diagnostic: it never fails on a number.
 """
 from __future__ import annotations
@@ -65,6 +66,8 @@ def main() -> None:
               "T_reached": sim.time * scale, "steps": sim.step_count, "peak_energy": energy[peak],
               "peak_T": sim.history[peak]["time"] * scale, "final_energy": energy[-1],
               "max_speed": max(row["max_speed"] for row in sim.history), "failure": failure}
+    if sim.decomposition.rank != 0:
+        return
     label = args.scheme + (f" {changes}" if changes else "")
     print(f"{label}, {args.across} across, courant {args.courant}: reached T = "
           f"{result['T_reached']:.2f} in {sim.step_count} steps; energy at most {result['peak_energy']:.4f} of the "

@@ -114,7 +114,7 @@ def symmetric_eigenvalues(m11, m12, m22):
 
 
 @njit(cache=True, inline="always")
-def _floored_inverse(m11, m12, m22, floor):
+def floored_inverse(m11, m12, m22, floor):
     """L = f(M) for the symmetric 2x2 matrix M, f(l) = 1 / max(l, floor), without eigenvectors.
 
     A 2x2 matrix function is f(M) = alpha I + beta M with beta = (f(l1) - f(l2)) / (l1 - l2) and
@@ -153,7 +153,7 @@ def _corrected_gradient(a, offsets, indices, x, z, p, volume, h, kernel, min_eig
         m11 -= f * rx * rx
         m12 -= f * rx * rz
         m22 -= f * rz * rz
-    l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
+    l11, l12, l22 = floored_inverse(m11, m12, m22, min_eigenvalue)
     return l11 * sx + l12 * sz, l12 * sx + l22 * sz
 
 
@@ -167,7 +167,7 @@ def pressure_gradient_corrected(offsets, indices, x, z, p, volume, coefficient, 
     a linear pressure, also where the support is truncated (free surface, walls), which is
     what lets the surface particles carry the hydrostatic gradient. M is symmetric for a
     radial kernel; its eigenvalues are floored at `min_eigenvalue` so that a spray particle
-    with a handful of neighbours is not amplified without bound (`_floored_inverse`).
+    with a handful of neighbours is not amplified without bound (`floored_inverse`).
     """
     gx = np.zeros(n_out)
     gz = np.zeros(n_out)

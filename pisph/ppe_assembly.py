@@ -44,7 +44,7 @@ import numpy as np
 
 from .jit import njit
 from .kernels import kernel_derivative, kernel_value
-from .operators import _floored_inverse
+from .operators import floored_inverse
 from .particles import FLUID
 
 
@@ -189,7 +189,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                 m22 -= f * rz * rz
             l11 = l12 = l22 = 0.0
             if moment_floor >= 0.0:
-                l11, l12, l22 = _floored_inverse(m11, m12, m22, moment_floor)
+                l11, l12, l22 = floored_inverse(m11, m12, m22, moment_floor)
             # Fluid neighbours first, each appended once; then the solid ones, whose pressure
             # spreads over fluid columns that may already be in the row, so they are merged.
             for sweep in range(2):

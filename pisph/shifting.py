@@ -30,7 +30,7 @@ import numpy as np
 
 from .jit import njit
 from .kernels import kernel_derivative, kernel_value
-from .operators import _floored_inverse
+from .operators import floored_inverse
 from .particles import FLUID
 
 
@@ -110,7 +110,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             sz *= max_shift / length
         new_x[a] += sx
         new_z[a] += sz
-        l11, l12, l22 = _floored_inverse(m11, m12, m22, min_eigenvalue)
+        l11, l12, l22 = floored_inverse(m11, m12, m22, min_eigenvalue)
         # (grad u) dr with grad u = G L: G L dr
         lx = l11 * sx + l12 * sz
         lz = l12 * sx + l22 * sz

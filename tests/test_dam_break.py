@@ -80,7 +80,6 @@ def test_dam_break_stays_bounded_at_the_extremes(overrides):
     assert max(row["kinetic_energy"] for row in sim.history) < potential
 
 
-@pytest.mark.slow
 def test_the_default_scheme_runs_the_dam_break_through_the_impact_and_the_run_up():
     # 20 across to T = t sqrt(2 g / a) = 8, past the wall impact (T ~ 3) and the run-up. Before films on walls fell
     # freely and shifting kept off walls (`free_surface.unsupported`, `shifting.py`), the `pisph` scheme blew up
