@@ -36,8 +36,7 @@ from .particles import FLUID
 
 @njit(cache=True)
 def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface, h, kernel, dx,
-                    coefficient, dt, max_shift, n_out, normal_x, normal_z,
-                    min_eigenvalue):
+                    coefficient, dt, max_shift, n_out, normal_x, normal_z, min_eigenvalue):
     """Shifted positions and velocities (new arrays) of fluid particles a < n_out."""
     w_dx = kernel_value(dx, h, kernel)
     new_x = x[:n_out].copy()
@@ -96,14 +95,15 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
                 normal = sx * nx + sz * nz
                 sx -= normal * nx
                 sz -= normal * nz
-        for k in range(offsets[a], offsets[a + 1] if by_wall else offsets[a]):
-            b = indices[k]
-            if kind[b] == FLUID or (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 >= 4.0 * h * h:
-                continue
-            into = sx * normal_x[b] + sz * normal_z[b]
-            if into < 0.0:
-                sx -= into * normal_x[b]
-                sz -= into * normal_z[b]
+        if by_wall:
+            for k in range(offsets[a], offsets[a + 1]):
+                b = indices[k]
+                if kind[b] == FLUID or (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 >= 4.0 * h * h:
+                    continue
+                into = sx * normal_x[b] + sz * normal_z[b]
+                if into < 0.0:
+                    sx -= into * normal_x[b]
+                    sz -= into * normal_z[b]
         length = math.sqrt(sx * sx + sz * sz)
         if length > max_shift:
             sx *= max_shift / length
