@@ -15,8 +15,7 @@ particles):
 - a surface particle with no interior fluid neighbour (a film on a wall, a droplet) is not shifted: its
   concentration gradient is the wall's or its few neighbours', not a disorder of the fluid;
 - the part of a shift into a wall, dr . n_s < 0 for the unit normal n_s (into the fluid) of any solid
-  particle s within 2h, is removed: a shift never carries a particle towards a wall (a solid given a zero
-  normal, as `Simulation` gives the absorbing wall's, cuts nothing);
+  particle s within 2h, is removed: a shift never carries a particle towards a wall;
 - grad u is taken over the fluid neighbours only, renormalised (L sum_b V_b (u_b - u_a) grad_a W_ab with the
   fluid neighbours' M of `operators.pressure_gradient_corrected`, its eigenvalues floored at `min_eigenvalue`).
   With the walls' no-slip value in it, grad u next to a wall is |u| / dx (a boundary layer the particles do

@@ -24,7 +24,7 @@ from .geometry import build_particles
 from .instruments import InstrumentSet
 from .neighbours import NeighbourList
 from .output import OutputWriter
-from .particles import ABSORBER, FLUID, Particles, spatial_order
+from .particles import FLUID, Particles, spatial_order
 from .profiling import StageTimers
 from .projection import Projection
 from .scene import Scene
@@ -305,14 +305,11 @@ class Simulation:
         # nl is the step's list with its skin: for shifting's one loop a cut to the support costs what it saves
         p, sc, n, scheme = self.particles, self.scene, self.n_owned, self.scheme
         with self.timers.stage("operators"):
-            # A shift is not cut at the absorbing wall (a zero normal): that wall moves with the water to let the
-            # wave out, and fluid kept off it reflects (tests/test_flume.py::test_absorbing_end_wall_takes_the_wave)
-            held = p.body != ABSORBER
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,
                                          np.full(len(p), sc.physics.rho0), p.kind, p.free_surface, sc.h,
                                          self.projection.kernel, sc.dx, scheme.shifting_coefficient, dt,
-                                         scheme.shifting_max_fraction * sc.dx, n, np.where(held, p.normal_x, 0.0),
-                                         np.where(held, p.normal_z, 0.0), scheme.gradient_floor)
+                                         scheme.shifting_max_fraction * sc.dx, n, p.normal_x, p.normal_z,
+                                         scheme.gradient_floor)
             p.x[:n], p.z[:n], p.u[:n], p.w[:n] = x, z, u, w
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo_positions(p.x, p.z, p.u, p.w)
