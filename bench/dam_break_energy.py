@@ -6,8 +6,8 @@ initial, where it peaks, what is left, the largest speed, and whether the run re
 
 choice=value: a change of the scheme's choices (`schemes.scheme_variant`), e.g. laplacian=standard,
 gradient_floor=1.0, noise_damping=none. On one rank 20 across takes about a minute; under `mpirun -n 2` rank 0
-reports. The issue asks the default scheme
-for no energy above the initial at 20, 40 and 80 across to T = 8. A diagnostic: it never fails on a number.
+reports. The issue asks the default scheme for no energy above the initial at 20, 40 and 80 across to T = 8. A
+diagnostic: it never fails on a number.
 """
 from __future__ import annotations
 

@@ -79,9 +79,10 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
             dudz += vb * (u[b] - u[a]) * gz
             dwdx += vb * (w[b] - w[a]) * gx
             dwdz += vb * (w[b] - w[a]) * gz
-            m11 -= vb * dw / r * rx * rx
-            m12 -= vb * dw / r * rx * rz
-            m22 -= vb * dw / r * rz * rz
+            f = vb * dw / r
+            m11 -= f * rx * rx
+            m12 -= f * rx * rz
+            m22 -= f * rz * rz
         if free_surface[a] and not supported:
             continue
         diffusion = coefficient * h * math.sqrt(u[a] ** 2 + w[a] ** 2) * dt
