@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from machine import stamp
+from pressure_work import GROUPS, PressureWork
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -34,6 +35,19 @@ def _value(text: str):
         return text
 
 
+def _work_by_T(series, history, start: float, scale: float) -> list[dict]:
+    """The energy and the pressure's work by group, over the initial energy, at each whole T."""
+    rows, next_T = [], 1.0
+    for step, row in enumerate(history[:len(series)]):
+        T = row["time"] * scale
+        if T + 1e-9 >= next_T or step == len(series) - 1:
+            work = dict(zip(GROUPS, (float(v) / start for v in series[step])))
+            rows.append({"T": T, "energy": (row["kinetic_energy"] + row["potential_energy"]) / start, **work,
+                         "sum": sum(work.values())})
+            next_T = math.floor(T + 1e-9) + 1.0
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scheme", default="pisph")
@@ -41,6 +55,8 @@ def main() -> None:
     parser.add_argument("--courant", type=float, default=0.2)
     parser.add_argument("--t-end", type=float, default=8.0, help="in T = t sqrt(2 g / a)")
     parser.add_argument("--json", default=str(ROOT / "bench" / "dam_break_energy.json"))
+    parser.add_argument("--work", action="store_true",
+                        help="also the pressure's work by group of particles (bench/pressure_work.py), by T")
     parser.add_argument("changes", nargs="*", help="choice=value changes of the scheme")
     args = parser.parse_args()
     import pisph
@@ -54,6 +70,7 @@ def main() -> None:
     scene = pisph.load_case("dam_break", dx=column / args.across, t_end=args.t_end / scale, courant=args.courant,
                             **scheme)
     sim = pisph.Simulation(scene)
+    work = PressureWork(sim) if args.work else None
     failure = None
     try:
         sim.run()
@@ -66,6 +83,8 @@ def main() -> None:
               "T_reached": sim.time * scale, "steps": sim.step_count, "peak_energy": energy[peak],
               "peak_T": sim.history[peak]["time"] * scale, "final_energy": energy[-1],
               "max_speed": max(row["max_speed"] for row in sim.history), "failure": failure}
+    if work is not None:
+        result["work"] = _work_by_T(work.series_sums(), sim.history, start, scale)
     if sim.decomposition.rank != 0:
         return
     label = args.scheme + (f" {changes}" if changes else "")
@@ -73,6 +92,9 @@ def main() -> None:
           f"{result['T_reached']:.2f} in {sim.step_count} steps; energy at most {result['peak_energy']:.4f} of the "
           f"initial (T = {result['peak_T']:.2f}), {result['final_energy']:.4f} at the end; largest speed "
           f"{result['max_speed']:.2f} m/s" + (f"; {failure}" if failure else ""))
+    for row in result.get("work", []):
+        print(f"T {row['T']:4.1f}  energy {row['energy']:.4f}  pressure's work / initial energy: "
+              + "  ".join(f"{name} {row[name]:+.4f}" for name in GROUPS) + f"  sum {row['sum']:+.4f}")
     Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {args.json}")
 

@@ -139,6 +139,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
         widest = max(widest, offsets[a + 1] - offsets[a])
     pair_dw = np.empty(widest)
     pair_coef = np.empty(widest)
+    pair_gx = np.empty(widest)
+    pair_gz = np.empty(widest)
     spread = _wall_spread(offsets, indices, x, z, kind, free_surface, weight_sum, h, kernel)
     d_ptr = np.zeros(n_rows + 1, itype)
     o_ptr = np.zeros(n_rows + 1, itype)
@@ -183,6 +185,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                     continue
                 mx += own * rx
                 mz += own * rz
+                pair_gx[k - first] = dw * rx / dist  # grad_a W_ab, for the correction below
+                pair_gz[k - first] = dw * rz / dist
                 f = volume[b] * dw / dist
                 m11 -= f * rx * rx
                 m12 -= f * rx * rz
@@ -203,11 +207,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                     coef = pair_coef[k - first]
                     scale += coef  # of Eq. (20), > 0: the scale of the walls-only test below
                     if moment_floor >= 0.0:
-                        rx = x[a] - x[b]
-                        rz = z[a] - z[b]
-                        dist = math.sqrt(rx * rx + rz * rz)
-                        gx = dw * rx / dist
-                        gz = dw * rz / dist
+                        gx = pair_gx[k - first]
+                        gz = pair_gz[k - first]
                         coef += volume[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
                     vals[0] += coef
                     if sweep == 0:
