@@ -87,9 +87,11 @@ def test_umbrella_flags_the_skin_the_density_test_misses():
 def test_umbrella_leaves_particles_by_a_wall_to_the_density_test():
     # Scanned, the surface next to a stopped piston flickered and its noise grew (free_surface.open_umbrella):
     # a particle with a wall or dummy particle in its support is not scanned. A film two rows deep has the
-    # floor's wall rows in every support: the density test flags its top row, the umbrella nothing.
-    _, density, umbrella, top, _ = _layer(1.0, 1.0, rows=2)
-    assert density[top].all() and not umbrella.any()
+    # floor's wall rows in every support: the density test flags its top row, the umbrella none of it but the
+    # two open corners, cut to below FILM_EIGENVALUE at the layer's ends, which the density test flags too.
+    rho, density, umbrella, top, under = _layer(1.0, 1.0, rows=2)
+    assert density[top].all() and not umbrella[top | under].any()
+    assert np.count_nonzero(umbrella) == 2 and density[umbrella].all()
 
 
 @pytest.mark.parametrize("offset, flagged", [
@@ -110,3 +112,21 @@ def test_umbrella_scan_region(offset, flagged):
     nl = build_neighbour_list(x, z, 2.0 * H)
     umbrella = open_umbrella(nl.offsets, nl.indices, x, z, mass, RHO0, kind, H, kernel_id("cubic_spline"), x.size)
     assert umbrella[a] == flagged
+
+
+def test_a_filament_along_a_wall_is_a_surface_particle():
+    # The 40-across dam break blew up on such a filament (docs/validation.md#dam_break): particles bunched 0.5 dx
+    # apart in one column 1.5 dx from a wall. The wall's dummies and the column's own neighbours fill its kernel
+    # sum above 0.95 rho0, and the umbrella scan leaves particles by a wall to the density test; its smallest
+    # first-moment eigenvalue, 0.11, flags it (a lattice's top row reads 0.50, which the two-row film above keeps).
+    fz = np.arange(30) * 0.5 * DX
+    wx, wz = np.meshgrid(-(np.arange(3) + 0.5) * DX, (np.arange(25) - 5) * DX)
+    x, z = np.r_[np.full(fz.size, 1.5 * DX), wx.ravel()], np.r_[fz, wz.ravel()]
+    kind = np.r_[np.full(fz.size, FLUID, np.int8), np.full(wx.size, WALL, np.int8)]
+    mass = np.full(x.size, RHO0 * DX * DX)
+    nl = build_neighbour_list(x, z, 2.0 * H)
+    rho = predicted_density(nl.offsets, nl.indices, x, z, mass, kind, H, kernel_id("cubic_spline"), x.size, 0.0)
+    umbrella = open_umbrella(nl.offsets, nl.indices, x, z, mass, RHO0, kind, H, kernel_id("cubic_spline"), x.size)
+    middle = (kind == FLUID) & (np.abs(fz.mean() - z) < 5 * DX)  # away from the column's open ends
+    assert rho[middle].min() > 0.95 * RHO0 and not detect_free_surface(rho, kind, RHO0, 0.95)[middle].any()
+    assert umbrella[middle].all() and not umbrella[kind != FLUID].any()
