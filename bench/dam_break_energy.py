@@ -18,7 +18,6 @@ import sys
 from pathlib import Path
 
 from machine import stamp
-from pressure_work import GROUPS, PressureWork
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -35,13 +34,13 @@ def _value(text: str):
         return text
 
 
-def _work_by_T(series, history, start: float, scale: float) -> list[dict]:
+def _work_by_T(series, history, start: float, scale: float, groups) -> list[dict]:
     """The energy and the pressure's work by group, over the initial energy, at each whole T."""
     rows, next_T = [], 1.0
     for step, row in enumerate(history[:len(series)]):
         T = row["time"] * scale
         if T + 1e-9 >= next_T or step == len(series) - 1:
-            work = dict(zip(GROUPS, (float(v) / start for v in series[step])))
+            work = dict(zip(groups, (float(v) / start for v in series[step])))
             rows.append({"T": T, "energy": (row["kinetic_energy"] + row["potential_energy"]) / start, **work,
                          "sum": sum(work.values())})
             next_T = math.floor(T + 1e-9) + 1.0
@@ -60,6 +59,7 @@ def main() -> None:
     parser.add_argument("changes", nargs="*", help="choice=value changes of the scheme")
     args = parser.parse_args()
     import pisph
+    from pressure_work import GROUPS, PressureWork  # after the path: this checkout's pisph
     from pisph.errors import SimulationError
     from pisph.schemes import scheme_variant
     changes = {key: _value(value) for key, value in (c.split("=", 1) for c in args.changes)}
@@ -84,7 +84,7 @@ def main() -> None:
               "peak_T": sim.history[peak]["time"] * scale, "final_energy": energy[-1],
               "max_speed": max(row["max_speed"] for row in sim.history), "failure": failure}
     if work is not None:
-        result["work"] = _work_by_T(work.series_sums(), sim.history, start, scale)
+        result["work"] = _work_by_T(work.series_sums(), sim.history, start, scale, GROUPS)
     if sim.decomposition.rank != 0:
         return
     label = args.scheme + (f" {changes}" if changes else "")
