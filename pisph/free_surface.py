@@ -59,8 +59,8 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
 
     A particle whose smallest eigenvalue is at most FILM_EIGENVALUE is flagged outright, by a wall too: a
     filament along a wall, its particles bunched along it, reads more than 0.95 rho0 (the wall's dummies and its
-    own neighbours fill the kernel sum) and was not flagged; its PPE rows gave 0.2-0.4 MPa and a blow-up in the
-    40-across dam break (docs/validation.md#dam_break; tests/test_free_surface.py).
+    own neighbours fill the kernel sum), and its PPE rows, left to the density test, blew the 40-across dam break
+    up (docs/validation.md#dam_break; tests/test_free_surface.py::test_a_filament_along_a_wall_is_a_surface_particle).
 
     Simpler than the paper in two ways: the normal is not renormalised (Marrone's -B grad C), and
     V_b = m_b / rho0."""
