@@ -32,8 +32,8 @@ from .particles import FLUID
 # Marrone et al. (2010)'s bound on the first-moment eigenvalue for a particle near the surface: a lattice's
 # top row reads 0.50, its second row 0.90 (h = 1.3 dx); the bunched top row of a large crest 0.40 (tests).
 UMBRELLA_EIGENVALUE = 0.75
-# At most this, a support is cut to a filament one particle thick (a lattice's top row reads 0.50; a column of
-# particles along a wall 0.11-0.32): a surface particle whatever its walls and its density (`open_umbrella`).
+# At most this, a support by a wall is cut to a filament one particle thick (a lattice's top row reads 0.50; a
+# column of particles along a wall 0.11-0.32): a surface particle whatever its density (`open_umbrella`).
 FILM_EIGENVALUE = 0.3
 
 
@@ -57,10 +57,11 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
     |r_b - T| < h, or |r_ab| < sqrt(2) h and |tau . (r_b - T)| + |n . (r_b - T)| < h (tau normal
     to n): a cone of 90 degrees over a, reaching 2 h (the kernel support).
 
-    A particle whose smallest eigenvalue is at most FILM_EIGENVALUE is flagged outright, by a wall too: a
-    filament along a wall, its particles bunched along it, reads more than 0.95 rho0 (the wall's dummies and its
-    own neighbours fill the kernel sum), and its PPE rows, left to the density test, blew the 40-across dam break
-    up (docs/validation.md#dam_break; tests/test_free_surface.py::test_a_filament_along_a_wall_is_a_surface_particle).
+    A particle by a wall whose smallest eigenvalue is at most FILM_EIGENVALUE is flagged outright: a filament
+    along a wall, its particles bunched along it, reads more than 0.95 rho0 (the wall's dummies and its own
+    neighbours fill the kernel sum), and its PPE rows, left to the density test, blew the 40-across dam break up
+    (docs/validation.md#dam_break; tests/test_free_surface.py::test_a_filament_along_a_wall_is_a_surface_particle).
+    Away from walls the scan decides (a large crest's top row reads 0.2-0.3 there and is flagged by it).
 
     Simpler than the paper in two ways: the normal is not renormalised (Marrone's -B grad C), and
     V_b = m_b / rho0."""
@@ -88,8 +89,8 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
             mxz -= dw * rx * rz
             mzz -= dw * rz * rz
         smallest = symmetric_eigenvalues(mxx, mxz, mzz)[1]
-        if smallest <= FILM_EIGENVALUE:
-            out[a] = True  # a filament
+        if by_a_solid and smallest <= FILM_EIGENVALUE:
+            out[a] = True  # a filament along a wall
             continue
         if by_a_solid or smallest > UMBRELLA_EIGENVALUE:
             continue
