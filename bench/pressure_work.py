@@ -17,7 +17,6 @@ import math
 
 import numpy as np
 
-from pisph import projection
 from pisph.free_surface import UMBRELLA_EIGENVALUE
 from pisph.jit import njit
 from pisph.kernels import kernel_derivative

@@ -185,8 +185,9 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                     continue
                 mx += own * rx
                 mz += own * rz
-                pair_gx[k - first] = dw * rx / dist  # grad_a W_ab, for the correction below
-                pair_gz[k - first] = dw * rz / dist
+                if moment_floor >= 0.0:  # grad_a W_ab, for the first-moment correction below
+                    pair_gx[k - first] = dw * rx / dist
+                    pair_gz[k - first] = dw * rz / dist
                 f = volume[b] * dw / dist
                 m11 -= f * rx * rx
                 m12 -= f * rx * rz
