@@ -253,3 +253,69 @@ def shepard_velocity(offsets, indices, x, z, u, w, kind, h, kernel, n_out):
         su[a] = (tu + w0 * u[a]) / total
         sw[a] = (tw + w0 * w[a]) / total
     return su, sw
+
+
+# Fewest neighbours for the linear fit of `linear_fit_velocity`: at h = 1.3 dx a lattice particle has 20 within 2h,
+# one of the top row 12, a corner 7, a one-particle film 4-6; the fit down to 3 neighbours let the 80-across dam
+# break blow up (docs/validation.md#dam_break)
+FIT_NEIGHBOURS = 12
+
+
+@njit(cache=True)
+def linear_fit_velocity(offsets, indices, x, z, u, w, kind, group, h, kernel, n_out):
+    """The fluid velocity's kernel-weighted least-squares linear fit over a's fluid neighbours of a's own group
+    (group[b] == group[a]; a included), evaluated at r_a, for fluid a < n_out; zero elsewhere.
+
+    The fit minimises sum_b W_ab (u_b - c - g . (r_b - r_a))^2 and returns c: exact for a linear velocity on any
+    support, a truncated one (free surface, the edge of a group) included, where a Shepard average is biased
+    by h grad u. With fewer than FIT_NEIGHBOURS neighbours (a film, spray), or neighbours nearly on a line, the fit
+    would follow the particles' own noise (three parameters from a handful of values), and the Shepard average of
+    the group is returned."""
+    su = np.zeros(n_out)
+    sw = np.zeros(n_out)
+    w0 = kernel_value(0.0, h, kernel)
+    for a in range(n_out):
+        if kind[a] != FLUID:
+            continue
+        # moments of [1, dx, dz] (dx, dz in units of h) and the right-hand sides, a itself included
+        a00 = w0
+        a01 = a02 = a11 = a12 = a22 = 0.0
+        u0 = w0 * u[a]
+        w0_ = w0 * w[a]
+        u1 = u2 = w1 = w2 = 0.0
+        count = 0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if kind[b] != FLUID or group[b] != group[a]:
+                continue
+            dx = (x[b] - x[a]) / h
+            dz = (z[b] - z[a]) / h
+            wv = kernel_value(math.sqrt((x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2), h, kernel)
+            if wv > 0.0:
+                count += 1
+            a00 += wv
+            a01 += wv * dx
+            a02 += wv * dz
+            a11 += wv * dx * dx
+            a12 += wv * dx * dz
+            a22 += wv * dz * dz
+            u0 += wv * u[b]
+            u1 += wv * dx * u[b]
+            u2 += wv * dz * u[b]
+            w0_ += wv * w[b]
+            w1 += wv * dx * w[b]
+            w2 += wv * dz * w[b]
+        # c = first row of the moment matrix's inverse (its cofactors over the determinant) times the sums
+        c00 = a11 * a22 - a12 * a12
+        c01 = a12 * a02 - a01 * a22
+        c02 = a01 * a12 - a11 * a02
+        det = a00 * c00 + a01 * c01 + a02 * c02
+        spread = 0.5 * (a11 + a22)
+        # 4 l1 l2 / (l1 + l2)^2 > 1e-3 of the second moments' eigenvalues: not on a line
+        if count >= FIT_NEIGHBOURS and c00 > 1e-3 * spread * spread and det > 1e-12 * a00 * a00 * a00:
+            su[a] = (c00 * u0 + c01 * u1 + c02 * u2) / det
+            sw[a] = (c00 * w0_ + c01 * w1 + c02 * w2) / det
+        else:
+            su[a] = u0 / a00
+            sw[a] = w0_ / a00
+    return su, sw

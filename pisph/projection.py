@@ -1,6 +1,7 @@
 """One ISPH time step: the projection method of METHOD section 2 (Shao & Lo 2003), stage by stage.
 
   predict        u* = u_n + (g + nu lap u_n + f) dt,  r* = r_n + u* dt                  (Eq. 7-9)
+  noise filter   u* -= eps (u* - <u*>), <u*> the local linear fit of u*                 (`filter_noise`)
   porous drag    in a porous zone u* -> u*/(1 + dt a), c -> c/(1 + dt a)                 (Eq. 4, `porous_drag.py`)
   free surface   rho* = sum_b m_b W(r*_ab) < ratio rho0 (or an open umbrella) -> P = 0    (Eq. 16, section 5.1)
   PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt                 (Eq. 10)
@@ -101,6 +102,10 @@ class Projection:
         near_n = self.near(nl, *anchor)
         u_star, w_star = self.predict(p, near_n, n, dt)
         if self.drag is not None:
+            self.drag.locate(p)  # every particle's zone from its position, for the filter and the drag
+        if self.scheme.noise_filter is not None:
+            u_star, w_star = self.filter_noise(p, near_n, u_star, w_star, n)
+        if self.drag is not None:
             u_star, w_star, coefficient = self.porous_drag(p, dt, u_star, w_star, coefficient)
         x_star, z_star = p.x + u_star * dt, p.z + w_star * dt
         # rho* takes a solid lift = g dt^2 further in z (`operators.predicted_density`): a solid above a fluid
@@ -167,10 +172,27 @@ class Projection:
         fluid = p.kind == FLUID
         return np.where(fluid, p.u + ax * dt, p.u), np.where(fluid, p.w + (az - physics.gravity) * dt, p.w)
 
+    def filter_noise(self, p: Particles, nl: NeighbourList, u_star, w_star, n: int):
+        """u* -= eps (u* - <u*>) for the fluid (eps = noise_filter), <u*> the local linear fit of u* at r_n over
+        the fluid neighbours in the same porous zone or the same clear water (`operators.linear_fit_velocity`).
+        The PPE answers particle-scale divergence with a particle-scale pressure whose kick each step the
+        compact Laplacian does not take back; the filter takes a share of that velocity a step
+        (tests/test_dam_break.py). A linear flow passes untouched, under the free surface too, and clear water
+        is not averaged with the slow water of a porous zone: a Shepard average did both, a viscosity that
+        damped the wave over the porous bed (tests/test_porous_bed.py). Before the projection, so that the
+        corrected velocity still carries the particle-scale motion that orders the particles (after it, a
+        surface mode grows: tests/test_stability.py)."""
+        with self.timers.stage("operators"):
+            mean_u, mean_w = operators.linear_fit_velocity(nl.offsets, nl.indices, p.x, p.z, u_star, w_star, p.kind,
+                                                           p.zone, self.h, self.kernel, n)
+        mean_u, mean_w = self._local(len(p), mean_u, mean_w)
+        eps, fluid = self.scheme.noise_filter, p.kind == FLUID
+        return (np.where(fluid, u_star - eps * (u_star - mean_u), u_star),
+                np.where(fluid, w_star - eps * (w_star - mean_w), w_star))
+
     def porous_drag(self, p: Particles, dt: float, u_star, w_star, coefficient):
         """In a porous zone: u* -> u*/(1 + dt a) and c -> c/(1 + dt a), a the Darcy-Forchheimer drag at |u_n|
-        (Eq. 4, point-implicit; `porous_drag.py`). Every particle's zone comes from its position."""
-        self.drag.locate(p)
+        (Eq. 4, point-implicit; `porous_drag.py`), p.zone located this step (`advance`)."""
         self._factor = factor = self.drag.implicit_factor(p, dt)
         self._prediction = (u_star, w_star)
         return u_star * factor, w_star * factor, coefficient * factor

@@ -174,6 +174,7 @@ class Solver:
     noise_damping: float | None = None
     shifting_coefficient: float | None = None
     shifting_max_fraction: float | None = None
+    noise_filter: float | None = None
 
     def overrides(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if getattr(self, f.name) is not None}

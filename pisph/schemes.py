@@ -19,6 +19,8 @@ The choices (`Scheme` fields) and where they act:
   (the paper), "start" r_n, "filtered" r_n + noise_damping (u* - <u*>) dt (`projection.operator_positions`).
 - `position_update`: "trapezoid" is Eq. (13); "projected" is r_{n+1} = r_n + u_{n+1} dt.
 - `shifting_coefficient`: None, or the coefficient A of Fickian shifting (Lind et al. 2012; `shifting.py`).
+- `noise_filter`: None, or the share eps of the particle-scale velocity taken off the prediction each step,
+  u* -= eps (u* - <u*>), <u*> the local linear fit of u* (`projection.filter_noise`).
 """
 from __future__ import annotations
 
@@ -45,6 +47,7 @@ TUNING_DOC = {
     "noise_damping": "how implicitly particle-scale noise is taken by the filtered positions",
     "shifting_coefficient": "A of the shifting distance D = A h |u| dt",
     "shifting_max_fraction": "largest shift, as a fraction of dx",
+    "noise_filter": "share of the velocity's departure from its local linear fit taken off the prediction each step",
 }
 
 
@@ -69,6 +72,7 @@ class Scheme:
     noise_damping: float | None = None
     shifting_coefficient: float | None = None
     shifting_max_fraction: float | None = None
+    noise_filter: float | None = None
 
     def __post_init__(self) -> None:
         where = f"scheme {self.name!r}"
@@ -138,6 +142,8 @@ def _check_tuning(scheme: Scheme, where: str) -> None:
     if scheme.shifting_coefficient is not None:
         _check_range(scheme.shifting_coefficient, 0.0, 10.0, f"{where}shifting_coefficient", open_low=True)
         _check_range(scheme.shifting_max_fraction, 0.0, 1.0, f"{where}shifting_max_fraction", open_low=True)
+    if scheme.noise_filter is not None:
+        _check_range(scheme.noise_filter, 0.0, 0.5, f"{where}noise_filter")
 
 
 # The density correction removes the density error of the step, and what a loose solve leaves of it the next step's
@@ -167,6 +173,9 @@ PISPH = Scheme(
     ppe_source="divergence_free", laplacian="corrected", gradient_floor=0.4, surface_detection="density_or_umbrella",
     operator_positions="filtered", position_update="projected", noise_damping=2.0,
     shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
+    # The noise filter takes the kick a step that the compact Laplacian's answer to particle-scale divergence gives,
+    # which the dam break otherwise piles up past its initial energy at small steps (tests/test_dam_break.py).
+    noise_filter=0.05,
     # The PPE to 1e-5: the density correction takes what the solve leaves of the density error, so a tighter
     # tolerance buys nothing measurable on the flume, the breakwater or the porous bed (bench/flume_reflection.py,
     # tests/test_flume.py::test_two_equivalent_runs_agree_behind_the_wave; docs/validation.md#the-pressure-solve).
