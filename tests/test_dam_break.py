@@ -7,6 +7,7 @@ import pytest
 
 import pisph
 from pisph import SceneError
+from pisph.schemes import DEFAULT_SCHEME
 
 COLUMN = 0.146  # column width a of cases/dam_break.toml
 
@@ -84,16 +85,29 @@ def test_the_default_scheme_runs_the_dam_break_through_the_impact_and_the_run_up
     # 20 across to T = t sqrt(2 g / a) = 8, past the wall impact (T ~ 3) and the run-up. Before films on walls fell
     # freely and shifting kept off walls (`free_surface.unsupported`, `shifting.py`), the `pisph` scheme blew up
     # here at T = 5.1 (a particle at 66 m/s, single particles sliding up the side walls). Bounds: the largest speed
-    # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 5.1 m/s, the run-up jet); the energy
-    # within 3 % of the initial (measured peak 1.021 at T = 2.1, while the column collapses: the amplified gradient
-    # of surface particles; the issue asks for no gain at all, which is not met: docs/validation.md#dam_break).
+    # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 5.7 m/s, the run-up jet); the energy
+    # within 3 % of the initial (measured peak 1.017 at T = 2.1, while the column collapses, a gain that halves
+    # with dx; the issue asks for no gain at all, which is not met: docs/validation.md#dam_break).
+    _runs_to_T8_within(20, 0.2, 0.03)
+
+
+@pytest.mark.slow  # 1900 steps, about 1.5 minutes
+def test_the_default_scheme_holds_the_dam_breaks_energy_at_small_steps():
+    # Courant 0.1: the gain made a step after the impact (the PPE's particle-scale kicks) piled up to 2.6-3.9 times
+    # the initial energy, or a blow-up, before the noise filter (`Projection.filter_noise`); measured with it: peak
+    # 1.016 at T = 2.0 (the collapse), 0.89 left at T = 8. Bound 2.5 %: the collapse's gain, 1.5 times the measured.
+    _runs_to_T8_within(20, 0.1, 0.025)
+
+
+def _runs_to_T8_within(across: int, courant: float, gain: float) -> None:
     g = 9.81
-    scene, sim = _run(dx=COLUMN / 20, t_end=8.0 / math.sqrt(2 * g / COLUMN), scheme="pisph")
+    scene, sim = _run(dx=COLUMN / across, t_end=8.0 / math.sqrt(2 * g / COLUMN), courant=courant)
+    assert scene.numerics.name == DEFAULT_SCHEME
     assert sim.time == pytest.approx(scene.t_end)
     assert _inside_tank(scene, sim)
     assert max(row["max_speed"] for row in sim.history) < 3 * 2 * math.sqrt(2 * g * COLUMN)
     start = sim.initial_diagnostics["potential_energy"]
-    assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) < 1.03 * start
+    assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) < (1 + gain) * start
 
 
 @pytest.mark.parametrize("overrides,key", [
@@ -109,7 +123,8 @@ def test_dam_break_outside_the_stable_range_is_refused(overrides, key):
 def test_dam_break_at_40_across_loses_energy_and_keeps_volume():
     # 40 particles across, 1 s (T = 11.5), one rank: the flow only dissipates, so
     # kinetic + potential energy must not rise above its start by more than the 1 % that the
-    # energy of a still, settling lattice moves by (measured peak: E/E0 = 0.996 at T = 2.8).
+    # energy of a still, settling lattice moves by (measured peak under `pisph`: E/E0 = 1.009 at T = 2.0, the
+    # collapse's gain, a first-order error that halves with dx; under `impact` 0.996 at T = 2.8).
     scene, sim = _run(dx=COLUMN / 40)
     assert _inside_tank(scene, sim)
     start = sim.initial_diagnostics["potential_energy"]

@@ -105,7 +105,7 @@ def test_the_fluid_s_grad_u_of_a_shift_is_renormalised_by_a_wall():
 
 
 def test_shifting_is_a_stage_only_when_asked():
-    plain = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=0.05))
+    plain = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=0.05, scheme="impact"))
     shifted = pisph.Simulation(pisph.load_case("dam_break", dx=0.0146, t_end=0.05,
                                                **scheme_variant("impact", shifting_coefficient=2.0,
                                                                 shifting_max_fraction=0.2)))
