@@ -40,9 +40,9 @@ def test_two_ranks_equal_one_rank_particle_by_particle(tmp_path):
     # from the serial one by up to about rtol x cond(A) relative (1e-9 here), and nothing else
     # differs. Measured after 200 steps: 1.5e-9 m in position (2e-7 dx), 2e-8 of the largest
     # speed, 7e-8 of the largest pressure. The bounds below allow 50-100 times that, and stay
-    # far below what a wrong halo or a lost particle does (percent-level changes at once). Under `impact`, whose
-    # step has no decision that a round-off difference can flip: under `pisph` the two runs differ by 0.04 dx
-    # after these 200 steps, 1e-4 dx without shifting (docs/validation.md#two-ranks; not explained yet).
+    # far below what a wrong halo or a lost particle does (percent-level changes at once). Under `impact`: under
+    # `pisph` shifting amplifies the solves' round-off difference by about 1.15 a step, to 0.1 dx after these 200
+    # steps (1e-4 dx without shifting; docs/validation.md#two-ranks).
     overrides = ("dx=0.0073", "scheme=impact", "solver.ksp_rtol=1e-10", "solver.correction_rtol=1e-10")
     one, two = _state(tmp_path, 1, 200, *overrides), _state(tmp_path, 2, 200, *overrides)
     assert int(two["ranks"]) == 2
