@@ -109,7 +109,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
     """The PPE rows of this rank (global rows first_row ... first_row + n_rows - 1), written straight
     into PETSc's two blocks: the diagonal block, columns made local, and the off-diagonal block,
     global columns; each (indptr, columns, values), indices in the dtype of `index_sample`, every row
-    sorted by column; and the right-hand side. With first_row = 0 and every unknown on this rank the
+    sorted by column; the right-hand side; and which rows are P = 0 (a surface particle, or one that sees only
+    walls). With first_row = 0 and every unknown on this rank the
     diagonal block is the whole matrix in CSR form. (Splitting global CSR rows afterwards cost 5-10 ms
     a solve on 2 ranks at 160 K particles.)
 
@@ -150,6 +151,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
     o_col = np.empty(bound, itype)
     o_val = np.empty(bound)
     rhs = np.zeros(n_rows)
+    dirichlet = np.ones(n_rows, np.bool_)
     last_row = first_row + n_rows
     d = 0
     o = 0
@@ -245,6 +247,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                 vals[0] = 1.0
                 end = 1
                 rhs_a = 0.0
+            else:
+                dirichlet[r] = False
             rhs[r] = rhs_a
             for q in range(1, end):  # insertion sort of the row by column
                 c = cols[q]
@@ -268,7 +272,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                 o += 1
         d_ptr[r + 1] = d
         o_ptr[r + 1] = o
-    return (d_ptr, d_col[:d], d_val[:d]), (o_ptr, o_col[:o], o_val[:o]), rhs
+    return (d_ptr, d_col[:d], d_val[:d]), (o_ptr, o_col[:o], o_val[:o]), rhs, dirichlet
 
 
 @njit(cache=True)

@@ -161,6 +161,17 @@ class PressureSolver:
         self.matrix = PETSc.Mat().createAIJWithArrays(size=((n_local, None), (n_local, None)), comm=self.comm,
                                                       csr=diagonal if self.comm.getSize() == 1 else self._arrays)
         matrix_seconds = perf_counter() - t0
+        return self._run(rhs, guess, fixed, follow, rtol, resized, matrix_seconds)
+
+    def solve_again(self, rhs: np.ndarray, guess: np.ndarray, rtol: float | None = None) -> tuple[np.ndarray, SolveStats]:
+        """Solve the last solve's matrix again for another right-hand side (the density correction of the same step,
+        `projection.correct_density`): a follower of that solve (`solve`), with its AMG hierarchy; `rtol` as there."""
+        if self.matrix is None:
+            raise RuntimeError("solve_again before any solve")
+        return self._run(rhs, guess, self._fixed, True, rtol, False, 0.0)
+
+    def _run(self, rhs, guess, fixed, follow, rtol, resized, matrix_seconds) -> tuple[np.ndarray, SolveStats]:
+        """KSP on self.matrix for `rhs` from `guess`, with the rebuild decision and the retry of `solve`."""
         b = self.matrix.createVecLeft()
         b.array[:] = rhs
         x = self.matrix.createVecRight()

@@ -64,6 +64,7 @@ class Projection:
         self.solves = 0  # PPE solves so far, and their GMRES iterations together
         self.solve_iterations = 0
         self._closed = False  # no free surface this step: pressure fixed at one particle
+        self._rows = None  # the step's PPE unknowns and which rows are P = 0 (`_solve`)
         # the corrected Laplacian uses the corrected gradient's renormalisation, with its floor
         self._moment_floor = scheme.gradient_floor if scheme.laplacian == "corrected" else -1.0
         self._source = (self.density_invariant_source if scheme.ppe_source == "density_invariant"
@@ -134,8 +135,7 @@ class Projection:
         surface, film = self.films(p, near_g, xg, zg, surface, n)
         with self.timers.stage("operators"):
             weight_sum, wall_constant = self.wall_condition(p, near_g, xg, zg, surface, film, dt)
-        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p,
-                               n)
+        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p, n)
         if self.interface is not None:
             pressure = self.interface_pressure(p, near_g, xg, zg, pressure, surface, volume, weight_sum, wall_constant,
                                                n)
@@ -336,7 +336,11 @@ class Projection:
     def correct_density(self, p: Particles, nl: NeighbourList, n: int, dt: float, surface, volume, coefficient):
         """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho0 - rho_{n+1})/(rho0
         dt^2), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's correction_rtol. The density error then costs no
-        kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact."""
+        kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
+        rows are the step's PPE matrix with the wall constants 0 (`PressureSolver.solve_again`): the matrix at the
+        PPE's positions, which differ from r_{n+1} by less than a step's displacement (a second assembly at r_{n+1}
+        changed the dam break's and the flume's measures by no more than their run-to-run spread;
+        docs/validation.md)."""
         rho0 = self.scene.physics.rho0
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
@@ -347,8 +351,11 @@ class Projection:
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
                                                      np.zeros(len(p)), np.zeros(len(p)))
-        q = self._solve(p, nl, p.x, p.z, volume, coefficient, surface, source, weight_sum, wall_constant, None, n,
-                        follow=True, rtol=self.scheme.correction_rtol)
+        unknown, dirichlet = self._rows
+        rhs = np.where(dirichlet, 0.0, -source[unknown])
+        solution, stats = self.solver.solve_again(rhs, np.zeros(unknown.size), rtol=self.scheme.correction_rtol)
+        q = self._solution(p, unknown, dirichlet, solution, stats)
+        self._exchange(weight_sum)  # the halo's solids, for the gradient
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, p.x, p.z, p.kind, q, weight_sum, wall_constant, self.h,
                                       self.kernel)
@@ -380,11 +387,10 @@ class Projection:
             surface[fluid[np.argmin(p.gid[fluid])]] = True
         return source
 
-    def _solve(self, p, nl, x, z, volume, coefficient, surface, source, weight_sum, wall_constant, guess, n,
-               follow: bool = False, rtol: float | None = None) -> np.ndarray:
+    def _solve(self, p, nl, x, z, volume, coefficient, surface, source, weight_sum, wall_constant, guess, n) -> np.ndarray:
         """Assemble and solve the PPE for the owned fluid particles; pressure of the owned and halo
-        fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). `follow`: the density
-        correction, solved with the step's AMG hierarchy (`PressureSolver.solve`) to `rtol` (None: the PPE's)."""
+        fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). The rows and which of them
+        are P = 0 are kept for the density correction (`correct_density`)."""
         total = len(p)
         with self.timers.stage("ppe_assembly"):
             unknown = np.flatnonzero(p.kind[:n] == FLUID)
@@ -393,18 +399,24 @@ class Projection:
             row_of[unknown] = offset + np.arange(unknown.size)
         self._exchange(row_of, weight_sum, wall_constant)  # the wall condition of the halo's solids too
         with self.timers.stage("ppe_assembly"):
-            diagonal, off, rhs = assemble_ppe_blocks(nl.offsets, nl.indices, x, z, volume, coefficient, p.kind,
-                                                     surface, row_of, weight_sum, wall_constant, source, unknown,
-                                                     self.h, self.kernel, self._moment_floor, offset, INDEX_SAMPLE)
+            diagonal, off, rhs, dirichlet = assemble_ppe_blocks(nl.offsets, nl.indices, x, z, volume, coefficient,
+                                                                p.kind, surface, row_of, weight_sum, wall_constant,
+                                                                source, unknown, self.h, self.kernel,
+                                                                self._moment_floor, offset, INDEX_SAMPLE)
         initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
-        solution, stats = self.solver.solve(diagonal, off, rhs, initial, fixed=surface[unknown], follow=follow, rtol=rtol)
+        solution, stats = self.solver.solve(diagonal, off, rhs, initial, fixed=dirichlet)
+        self._rows = (unknown, dirichlet)
+        return self._solution(p, unknown, dirichlet, solution, stats)
+
+    def _solution(self, p, unknown, dirichlet, solution, stats) -> np.ndarray:
+        """The solve's values at the owned fluid particles (0 on P = 0 rows) and the halo's; its costs counted."""
         self.timers.add("ppe_assembly", stats.matrix_seconds)
         self.timers.add("amg_setup", stats.setup_seconds)
         self.timers.add("krylov_solve", stats.solve_seconds)
         self.solves += 1
         self.solve_iterations += stats.iterations
-        pressure = np.zeros(total)
-        pressure[unknown] = np.where(surface[unknown], 0.0, solution)
+        pressure = np.zeros(len(p))
+        pressure[unknown] = np.where(dirichlet, 0.0, solution)
         self._exchange(pressure)
         return pressure
 

@@ -32,7 +32,7 @@ def lattice(n: int, dx: float, jitter: float = 0.0, seed: int = 0) -> tuple[np.n
 def ppe_rows(*args, moment_floor: float = -1.0):
     """(indptr, columns, values, rhs): the PPE rows of `assemble_ppe_blocks` when one rank holds every
     unknown (first_row 0), so the diagonal block is the whole matrix with global columns."""
-    diagonal, off, rhs = assemble_ppe_blocks(*args, moment_floor, 0, np.zeros(0, np.int64))
+    diagonal, off, rhs, _ = assemble_ppe_blocks(*args, moment_floor, 0, np.zeros(0, np.int64))
     assert off[1].size == 0
     return (*diagonal, rhs)
 

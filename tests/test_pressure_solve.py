@@ -55,7 +55,7 @@ def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_fl
         rows = slice(indptr[first], indptr[first + count])  # these rows of the one-rank matrix, as CSR
         expected = _split(indptr[first:first + count + 1] - indptr[first], columns[rows], values[rows], first,
                           first + count)
-        *blocks, block_rhs = assemble_ppe_blocks(*common, fluid[first:first + count], h, CUBIC_SPLINE, moment_floor,
+        *blocks, block_rhs, _ = assemble_ppe_blocks(*common, fluid[first:first + count], h, CUBIC_SPLINE, moment_floor,
                                                  first, np.zeros(0, np.int32))
         assert np.array_equal(block_rhs, rhs[first:first + count])
         for block, block_expected in zip(blocks, expected):
@@ -93,11 +93,12 @@ def test_dam_break_iterations_stay_flat_through_the_impact():
     assert sum(r["ppe_iterations"] for r in late) / sum(r["ppe_solves"] for r in late) < 10
 
 
-def _dam_break_density(correction_rtol: float):
+def _dam_break_density(correction_rtol: float, courant: float):
     """(interior density error rms over the steps, volume change, GMRES iterations a step) of the dam break
     at 20 across to t = 0.4 s (past the wall impact at 0.26 s)."""
     errors = []
-    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.4, **{"solver.correction_rtol": correction_rtol}))
+    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.4, courant=courant,
+                                           **{"solver.correction_rtol": correction_rtol}))
     while sim.time < sim.scene.t_end - 1e-12:
         sim.step()
         fields = sim.fields()
@@ -111,13 +112,19 @@ def _dam_break_density(correction_rtol: float):
 
 def test_a_loose_density_correction_keeps_the_density():
     # The density correction (the second solve of a divergence-free step) is solved to correction_rtol = 1e-5,
-    # not the PPE's 1e-8: what it leaves of the density error, the next step's correction takes. Measured
-    # (20 across, to 0.4 s): interior rho*/rho0 - 1 rms, mean over the steps, 0.0201 at 1e-8 and 0.0200 at 1e-5
-    # (0.0192 at 1e-1); volume -0.33 % and -0.31 %; 17.2 and 14.5 GMRES iterations a step. Without the
-    # correction the run blows up at t = 0.35 s. Bounds: the density error within 5 % of the tight run's (1e-5 to
-    # 1e-1 all lie within 5 %), the volume within 0.2 % of it (they differ by 0.02-0.24 %), and at most 90 % of
-    # its iterations (measured 84 %: the saving is real). Why not looser: docs/validation.md#the-pressure-solve.
-    loose, tight = _dam_break_density(pisph.get_scheme("impact").correction_rtol), _dam_break_density(1e-8)
+    # not the PPE's 1e-8: what it leaves of the density error, the next step's correction takes. Past the impact
+    # the dam break is chaotic: two runs that differ only in the tolerance differ by up to 5 % in their mean
+    # interior density error (measured at courant 0.18-0.22, 20 across, to 0.4 s: -3.7 to +5.2 %, whichever is
+    # the looser; docs/validation.md#the-pressure-solve), so the runs are compared over three Courant numbers,
+    # which keeps the tolerance's effect and averages the scatter: loose against tight 0.00718 against 0.00701
+    # (+2.5 %), iterations 81 % of the tight runs'. Without the correction the run blows up at t = 0.35 s.
+    # Bounds: the density error within 5 % of the tight runs' (the scatter of one pair, which the mean of three
+    # divides by about 1.7), the volume within 0.2 % of it (single pairs differ by 0.02-0.24 %), and at most 90 %
+    # of its iterations (the saving is real). Why not looser: docs/validation.md#the-pressure-solve.
+    courants = (0.18, 0.2, 0.22)
+    loose, tight = ([_dam_break_density(rtol, courant) for courant in courants]
+                    for rtol in (pisph.get_scheme("pisph").correction_rtol, 1e-8))
+    loose, tight = np.mean(loose, axis=0), np.mean(tight, axis=0)
     assert loose[0] == pytest.approx(tight[0], rel=0.05)
     assert abs(loose[1] - tight[1]) < 2e-3
     assert loose[2] < 0.90 * tight[2]
@@ -169,4 +176,24 @@ def test_the_amg_hierarchy_is_rebuilt_for_the_reasons_it_gives():
     smaller = many[:-10].copy()
     smaller[-1] = True
     assert solve(smaller, size=n - 10)["unknowns"] == 1
+    solver.destroy()
+
+
+def test_a_second_right_hand_side_is_solved_with_the_same_matrix_and_hierarchy():
+    # The density correction solves the step's PPE matrix again (`PressureSolver.solve_again`): the answer must be
+    # that matrix's solution for the new right-hand side, found without a new AMG set-up. A 1-D Laplacian with
+    # P = 0 at both ends and the source 1: P_i = i (n - 1 - i) / 2 exactly; solved to 1e-10 (GMRES + AMG on 200
+    # rows converges to that, far below the bound 1e-6 of the largest value, 9900).
+    from pisph.pressure_solve import PressureSolver
+    solver = PressureSolver(rtol=1e-10, max_it=200, reuse_setup=1000)
+    n = 200
+    fixed = np.zeros(n, bool)
+    fixed[[0, -1]] = True
+    rhs = np.where(fixed, 0.0, 1.0)
+    first, _ = solver.solve(_laplacian(n, fixed), None, 2.0 * rhs, np.zeros(n), fixed=fixed)
+    again, stats = solver.solve_again(rhs, np.zeros(n))
+    exact = np.arange(n) * (n - 1 - np.arange(n)) / 2.0
+    assert np.abs(again - exact).max() < 1e-6 * exact.max()
+    assert np.abs(first - 2.0 * exact).max() < 2e-6 * exact.max()  # the first solve was not overwritten
+    assert solver.setups == {"start": 1} and stats.iterations > 0
     solver.destroy()
