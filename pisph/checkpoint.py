@@ -96,9 +96,12 @@ def read(directory: Path, scene, decomposition) -> tuple[Particles, np.ndarray |
                     saved = json.loads(h5.attrs["scene"])
                     current = json.loads(json.dumps(scene.to_dict(), default=str))
                     differs = _differences(saved, current)
+                    missing = [name for name in FIELDS if f"particles/{name}" not in h5]
                     if differs:
                         problem = (f"--restart {directory}: the checkpoint is of another scene: "
                                    f"{'; '.join(differs[:3])}{' ...' if len(differs) > 3 else ''}")
+                    elif missing:
+                        problem = f"--restart {directory}: the checkpoint has no particle field {', '.join(missing)}"
                     else:
                         payload = {"counts": h5["counts"][()], "cuts": h5["cuts"][()],
                                    "particles": {name: h5[f"particles/{name}"][()] for name in FIELDS},

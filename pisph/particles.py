@@ -31,6 +31,7 @@ FIELDS: dict[str, tuple[type, str]] = {
     "normal_z": (np.float64, "for WALL and DUMMY: unit wall normal into the fluid, z; else 0"),
     "free_surface": (np.bool_, "free-surface flag of the last step"),
     "body": (np.int8, "FIXED, or PADDLE / ABSORBER for the solid particles of the wave maker / absorbing wall"),
+    "q": (np.float64, "pressure of the last density correction [Pa], the next one's initial guess"),
     "zone": (np.int16, "index of the porous zone a fluid particle is in (scene.porous.zones), -1 in clear water"),
 }
 

@@ -338,9 +338,9 @@ class Projection:
         dt^2), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's correction_rtol. The density error then costs no
         kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
         rows are the step's PPE matrix with the wall constants 0 (`PressureSolver.solve_again`): the matrix at the
-        PPE's positions, which differ from r_{n+1} by less than a step's displacement (a second assembly at r_{n+1}
-        changed the dam break's and the flume's measures by no more than their run-to-run spread;
-        docs/validation.md)."""
+        PPE's positions, which differ from r_{n+1} by the step's particle-scale displacement: against a second assembly
+        at r_{n+1}, 2 % more density error in the dam break, within the spread of its runs, and the flume's measures
+        unchanged (docs/validation.md#the-pressure-solve)."""
         rho0 = self.scene.physics.rho0
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
@@ -353,8 +353,9 @@ class Projection:
                                                      np.zeros(len(p)), np.zeros(len(p)))
         unknown, dirichlet = self._rows
         rhs = np.where(dirichlet, 0.0, -source[unknown])
-        solution, stats = self.solver.solve_again(rhs, np.zeros(unknown.size), rtol=self.scheme.correction_rtol)
-        q = self._solution(p, unknown, dirichlet, solution, stats)
+        # from the last step's Q (p.q): the density error changes little from step to step, and GMRES starts nearer
+        solution, stats = self.solver.solve_again(rhs, p.q[unknown], rtol=self.scheme.correction_rtol)
+        p.q = q = self._solution(p, unknown, dirichlet, solution, stats)
         self._exchange(weight_sum)  # the halo's solids, for the gradient
         with self.timers.stage("operators"):
             extrapolate_wall_pressure(nl.offsets, nl.indices, p.x, p.z, p.kind, q, weight_sum, wall_constant, self.h,
