@@ -193,42 +193,32 @@ def corrected_gradient_where(offsets, indices, x, z, p, volume, mask, h, kernel,
 
 
 @njit(cache=True)
-def density_and_divergence(offsets, indices, x, z, u, w, mass, volume, kind, h, kernel, n_out, lift):
-    """(rho_a, div u_a) for a < n_out in one pass over the pairs: rho_a of `predicted_density` (with its solid
-    `lift`) and div u_a = sum_b V_b (u_b - u_a) . grad_a W_ab over the fluid neighbours, for fluid a (0 elsewhere).
+def velocity_divergence(offsets, indices, x, z, u, w, mass, rho, kind, h, kernel, n_out):
+    """div u_a = sum_b (m_b/rho_b) (u_b - u_a) . grad_a W_ab over fluid neighbours, fluid a < n_out.
 
-    The divergence is the difference form of Eq. (18): exactly zero for a uniform velocity, also under the
+    The difference form of Eq. (18): exactly zero for a uniform velocity, also under the
     free surface, where Eq. (18) as printed reads the kernel truncation as divergence.
-    Wall and dummy neighbours are left out of it: the flux through a wall is imposed by the
-    wall pressure condition instead. (One pass for both: the PPE source of a divergence-free step needs rho* for
-    the surface test and div u* at the same positions; two passes cost a third more.)
+    Wall and dummy neighbours are left out: the flux through a wall is imposed by the
+    wall pressure condition instead.
     """
-    rho = np.empty(n_out)
     div = np.zeros(n_out)
-    w0 = kernel_value(0.0, h, kernel)
     for a in range(n_out):
-        fluid = kind[a] == FLUID
-        total = mass[a] * w0
-        flux = 0.0
+        if kind[a] != FLUID:
+            continue
+        total = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = indices[k]
+            if kind[b] != FLUID:
+                continue
             rx = x[a] - x[b]
             rz = z[a] - z[b]
-            if kind[b] != FLUID:
-                if fluid:
-                    rz += lift
-                total += mass[b] * kernel_value(math.sqrt(rx * rx + rz * rz), h, kernel)
-                continue
             r = math.sqrt(rx * rx + rz * rz)
-            total += mass[b] * kernel_value(r, h, kernel)
             dw = kernel_derivative(r, h, kernel)
             if dw == 0.0:
                 continue
-            flux += volume[b] * ((u[b] - u[a]) * rx + (w[b] - w[a]) * rz) * dw / r
-        rho[a] = total
-        if fluid:
-            div[a] = flux
-    return rho, div
+            total += mass[b] / rho[b] * ((u[b] - u[a]) * rx + (w[b] - w[a]) * rz) * dw / r
+        div[a] = total
+    return div
 
 
 @njit(cache=True, inline="always")

@@ -120,9 +120,10 @@ class Projection:
         # only cost one more cut)
         near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
-            rho_star, divergence = self.predicted_sums(p, near_star, x_star, z_star, u_star, w_star, volume, n, lift)
+            rho_star = operators.predicted_density(near_star.offsets, near_star.indices, x_star, z_star, p.mass,
+                                                   p.kind, self.h, self.kernel, n, lift)
             surface = self.free_surface(p, near_star, x_star, z_star, rho_star, n)
-            source = self._source(rho_star, divergence, dt, n)
+            source = self._source(p, near_star, x_star, z_star, u_star, w_star, volume, rho_star, dt, n)
             if self._jump_source:
                 source = source - self.coefficient_jump_source(p, near_g, xg, zg, u_star, w_star, volume, coefficient,
                                                                dt, n)
@@ -233,34 +234,27 @@ class Projection:
                                      self.kernel, n)
         return surface
 
-    def predicted_sums(self, p, nl, x_star, z_star, u_star, w_star, volume, n, lift):
-        """(rho*, div u*) at r*: rho* of Eq. (16) with the solid lift (`operators.predicted_density`), and for the
-        divergence-free source div u* in difference form, both in one pass (`operators.density_and_divergence`);
-        with porous zones u* before the drag (kept by `porous_drag`; `porous_divergence_free_source`)."""
-        if self.scheme.ppe_source == "density_invariant":
-            return operators.predicted_density(nl.offsets, nl.indices, x_star, z_star, p.mass, p.kind, self.h,
-                                               self.kernel, n, lift), None
-        u, w = self._prediction if self._jump_source else (u_star, w_star)
-        return operators.density_and_divergence(nl.offsets, nl.indices, x_star, z_star, u, w, p.mass, volume, p.kind,
-                                                self.h, self.kernel, n, lift)
-
-    def density_invariant_source(self, rho_star, divergence, dt, n):
+    def density_invariant_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
         """S = alpha (rho0 - rho*)/(rho0 dt^2) (Eq. 10; alpha = density_relaxation, 1 in the paper)."""
         rho0 = self.scene.physics.rho0
         return self.scheme.density_relaxation * (rho0 - rho_star) / (rho0 * dt * dt)
 
-    def divergence_free_source(self, rho_star, divergence, dt, n):
-        """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form (`predicted_sums`)."""
-        return divergence / dt
+    def divergence_free_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
+        """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form."""
+        return operators.velocity_divergence(nl.offsets, nl.indices, x_star, z_star, u_star, w_star, p.mass,
+                                             np.full(len(p), self.scene.physics.rho0), p.kind, self.h, self.kernel,
+                                             n) / dt
 
-    def porous_divergence_free_source(self, rho_star, divergence, dt, n):
+    def porous_divergence_free_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
         """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (kept by
-        `porous_drag`; `predicted_sums` takes its divergence), the first part here and J, the coefficient's jump, in
+        `porous_drag`; the u_star given is the dragged one), the first part here and J, the coefficient's jump, in
         `coefficient_jump_source` at the matrix's positions. The plain div(u*/(1 + dt a))/dt differs from it
         by a discretisation error where c jumps: in still water beside a porous block it made
         (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
         K_p = 1e-10 m^2."""
-        return self._factor[:n] * divergence / dt
+        u_raw, w_raw = self._prediction
+        return self._factor[:n] * self.divergence_free_source(p, nl, x_star, z_star, u_raw, w_raw, volume, rho_star,
+                                                              dt, n)
 
     def coefficient_jump_source(self, p, nl, x, z, u_star, w_star, volume, coefficient, dt, n):
         """rho0 J(u*)/dt (`ppe_assembly.coefficient_jump_flux`), u* before the drag, at the matrix's positions."""

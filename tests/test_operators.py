@@ -120,21 +120,14 @@ def test_corrected_laplacian_is_exact_for_a_linear_pressure_on_disordered_partic
 
 def test_divergence_of_linear_velocity():
     # Difference form: exact zero for uniform flow; a linear field to the lattice moment
-    # (sum_b V (x_b - x_a)^2 |dW/dr| / r = 1.011 for the cubic spline at h = 1.3 dx). The density of the same pass
-    # is `predicted_density`'s to round-off (the same sum; the compiler may fuse its products differently).
+    # (sum_b V (x_b - x_a)^2 |dW/dr| / r = 1.011 for the cubic spline at h = 1.3 dx).
     x, z, h, nl, mass, kind, interior = _setup(CUBIC_SPLINE)
-    volume = mass / RHO0
-
-    def divergence(u, w, lift=0.0):
-        rho, div = operators.density_and_divergence(nl.offsets, nl.indices, x, z, u, w, mass, volume, kind, h,
-                                                    CUBIC_SPLINE, x.size, lift)
-        assert np.allclose(rho, operators.predicted_density(nl.offsets, nl.indices, x, z, mass, kind, h, CUBIC_SPLINE,
-                                                            x.size, lift), rtol=1e-13, atol=0.0)
-        return div
-
-    uniform = divergence(np.full(x.size, 2.0), np.full(x.size, -1.0), lift=0.3 * h)
+    rho = np.full(x.size, RHO0)
+    uniform = operators.velocity_divergence(nl.offsets, nl.indices, x, z, np.full(x.size, 2.0), np.full(x.size, -1.0),
+                                            mass, rho, kind, h, CUBIC_SPLINE, x.size)
     assert np.abs(uniform).max() < 1e-9
-    div = divergence(0.5 * x, 1.5 * z)
+    div = operators.velocity_divergence(nl.offsets, nl.indices, x, z, 0.5 * x, 1.5 * z, mass, rho, kind, h,
+                                        CUBIC_SPLINE, x.size)
     moment = _lattice_sum(CUBIC_SPLINE, h, lambda rx, rz, r, dw: -rx * rx * dw / r)
     assert moment == pytest.approx(1.0, abs=0.03)
     assert np.allclose(div[interior], 2.0 * moment, rtol=1e-9)

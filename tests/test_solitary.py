@@ -4,8 +4,9 @@ The issue's criteria, measured at the column gauges 5 and 25 depths from the pis
 crest height at 5 d within 3 % of A; crest speed between them within 2 % of sqrt(g (d + A));
 crest height at 25 d within 5 % of the one at 5 d. Met at A/d = 0.2 with the paper's (Boussinesq)
 trajectory, and at 0.45 with Grimshaw's third-order one. At 0.45 the Boussinesq trajectory makes a crest
-of 1.020 A at 5 d that then sheds height (0.942 A at 25 d, 7.7 %) and travels 2.8 % slower than
-sqrt(g (d + A)) (both marked xfail with the measured values); Rayleigh's keeps its height over 20 d
+of 1.014 A at 5 d that then sheds height (0.968 A at 25 d, 4.6 %) and travels 2.0 % slower than
+sqrt(g (d + A)), both on the edge of the bounds: what is tested of it is that it sheds more and travels slower
+than Grimshaw's wave, the reason the cases use Grimshaw's; Rayleigh's keeps its height over 20 d
 (0.5 %) at 1.007 of the speed, but starts 3.7 % above A. Slow: about 3-9 minutes per run, one run per
 A/d and piston trajectory (4 runs).
 """
@@ -50,25 +51,18 @@ def solitary(tmp_path_factory):
 
 
 # Measured with the case's settings (divergence-free source, corrected Laplacian, density-or-umbrella free
-# surface, filtered PPE positions, projected update, shifting; 1 rank, 2026-12-13): A/d = 0.2: crest at 5 d
-# 1.010 A, speed 0.993 sqrt(g (d + A)), 1.6 % lower at 25 d. A/d = 0.45: the gauges read 1.020 / 0.994 /
-# 0.977 / 0.959 / 0.942 A from 5 to 25 d, speed 0.972. The piston's stroke carries the volume of the
-# Boussinesq sech^2, 2 A / k (measured: the wave holds it to 0.5 %); Rayleigh's first-order wave of height
-# A, closer to the exact one (wider), holds sqrt(1 + A/d) = 1.20 times as much: the wave the piston makes
-# sheds height into its tail as it travels, as Guizien & Barthelemy (2002) measured for Goring's procedure
-# at large A/d. Grimshaw's wave of height A holds 7.8 % more than the Boussinesq stroke (wave_maker.py):
-# 1.010 / 0.998 / 0.989 / 0.981 / 0.971 A, speed 0.989 (Grimshaw's own celerity is 0.996 sqrt(g (d + A)));
-# at d/25: 0.999 / 0.998 / 0.991 / 0.984 / 0.972 A, speed 0.988.
-# Before the umbrella scan the top of the Boussinesq crest had no P = 0 row (free_surface.py) and it read
-# 1.042-1.058 A from 5 to 25 d, 10 % narrower than the Boussinesq sech^2 of its height.
-SHEDS_045 = ("A/d = 0.45, Boussinesq trajectory: 1.020 A at 5 d, 0.942 A at 25 d (7.7 %), speed 0.972 "
-             "sqrt(g (d + A)): the stroke carries the Boussinesq wave's volume, 1/1.20 of Rayleigh's wave of "
-             "height A, and the wave sheds height (Guizien & Barthelemy 2002)")
-
-
-# strict: the speed misses its bound by 0.8 % of it and the height by 2.7 %; a change that meets them shows
-XFAIL_045 = pytest.mark.xfail(strict=True, raises=AssertionError, reason=SHEDS_045)
-WAVES = [(0.2, "boussinesq"), (0.45, "grimshaw"), pytest.param(0.45, "boussinesq", marks=XFAIL_045)]
+# surface, filtered PPE positions, projected update, shifting, noise filter; 1 rank, 2026-12-21, commit 440e486):
+# A/d = 0.45, Grimshaw's trajectory: the gauges read 0.990 / 0.997 / 0.999 / 0.998 / 0.997 A from 5 to 25 d, speed
+# 0.995 sqrt(g (d + A)) (Grimshaw's own celerity is 0.996); the Boussinesq trajectory 1.014 / 1.003 / 0.984 / 0.974 /
+# 0.968 A, speed 0.980 (2026-12-13: 1.020 / 0.994 / 0.977 / 0.959 / 0.942 A, speed 0.972; Grimshaw's 1.010 / 0.998 /
+# 0.989 / 0.981 / 0.971 A, speed 0.989). The piston's Boussinesq stroke carries the volume of the Boussinesq sech^2,
+# 2 A / k (measured: the wave holds it to 0.5 %); Rayleigh's first-order wave of height A, closer to the exact one
+# (wider), holds sqrt(1 + A/d) = 1.20 times as much: the wave the piston makes sheds height into its tail as it
+# travels, as Guizien & Barthelemy (2002) measured for Goring's procedure at large A/d. Grimshaw's wave of height A
+# holds 7.8 % more than the Boussinesq stroke (wave_maker.py). Before the umbrella scan the top of the Boussinesq
+# crest had no P = 0 row (free_surface.py) and it read 1.042-1.058 A from 5 to 25 d, 10 % narrower than the
+# Boussinesq sech^2 of its height.
+WAVES = [(0.2, "boussinesq"), (0.45, "grimshaw")]
 
 
 @pytest.mark.slow
@@ -102,3 +96,17 @@ def test_rayleigh_trajectory_keeps_the_large_wave_over_20_depths(solitary):
     amplitude, (h5, t5), (h25, t25) = solitary(0.45, "rayleigh")
     assert h25 == pytest.approx(h5, rel=0.05)
     assert (2.5 - 0.5) / (t25 - t5) == pytest.approx(math.sqrt(9.81 * (DEPTH + amplitude)), rel=0.02)
+
+
+@pytest.mark.slow
+def test_the_papers_trajectory_sheds_the_large_wave_that_grimshaws_keeps(solitary):
+    # The known limit the cases avoid with wave_maker.theory = "grimshaw" (README, Known limits): at A/d = 0.45 the
+    # Boussinesq stroke's wave loses 4.6 % of its height from 5 to 25 d and travels at 0.980 sqrt(g (d + A)),
+    # Grimshaw's keeps it (+0.7 %) at 0.995 (measured above). Bounds: half the measured gaps, 0.026 in h25/h5 and
+    # 0.0075 in speed; the 2026-12-13 runs had gaps of 0.058 and 0.017.
+    def measures(theory):
+        amplitude, (h5, t5), (h25, t25) = solitary(0.45, theory)
+        return h25 / h5, (2.5 - 0.5) / (t25 - t5) / math.sqrt(9.81 * (DEPTH + amplitude))
+    (kept_b, speed_b), (kept_g, speed_g) = measures("boussinesq"), measures("grimshaw")
+    assert kept_b < kept_g - 0.026
+    assert speed_b < speed_g - 0.0075
