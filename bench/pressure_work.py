@@ -60,10 +60,9 @@ class PressureWork:
         correct, solve = proj.correct, proj._solve
         surface_of_step = [None]
 
-        def solve_and_keep(p, nl, x, z, volume, coefficient, surface, *args, follow=False, **kwargs):
-            if not follow:
-                surface_of_step[0] = surface.copy()
-            return solve(p, nl, x, z, volume, coefficient, surface, *args, follow=follow, **kwargs)
+        def solve_and_keep(p, nl, x, z, volume, coefficient, surface, *args):
+            surface_of_step[0] = surface.copy()  # `_solve` is the PPE's alone (the correction solves its matrix again)
+            return solve(p, nl, x, z, volume, coefficient, surface, *args)
 
         def correct_and_count(p, nl, x, z, pressure, u_star, w_star, volume, coefficient, dt, n):
             u_new, w_new = correct(p, nl, x, z, pressure, u_star, w_star, volume, coefficient, dt, n)

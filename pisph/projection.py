@@ -404,8 +404,7 @@ class Projection:
                                                                 p.kind, surface, row_of, weight_sum, wall_constant,
                                                                 source, unknown, self.h, self.kernel,
                                                                 self._moment_floor, offset, INDEX_SAMPLE)
-        initial = guess[unknown] if guess is not None else np.zeros(unknown.size)
-        solution, stats = self.solver.solve(diagonal, off, rhs, initial, fixed=dirichlet)
+        solution, stats = self.solver.solve(diagonal, off, rhs, guess[unknown], fixed=dirichlet)
         self._rows = (unknown, dirichlet)
         return self._solution(p, unknown, dirichlet, solution, stats)
 
