@@ -2,11 +2,13 @@
 
 The result is a compressed-sparse-row list: the neighbours of particle a are
 `indices[offsets[a]:offsets[a+1]]`, every particle b != a with
-|r_a - r_b| < radius. One list is searched per step with a skin that covers the
-step's displacements (`projection.Projection.list_radius`); `within` cuts it to
+|r_a - r_b| < radius, or, for a list with a per-particle skin s (`build_neighbour_list`),
+|r_a - r_b| < core + s_a + s_b. One list is searched per step with a skin that covers the
+step's displacements (`projection.Projection.skins`); `within` cuts it to
 the pairs inside the kernel support at each set of positions the step
-evaluates at, so that the particle loops do not pass over the skin's pairs
-(in a wave they are 40 % of the list).
+evaluates at, so that the particle loops do not pass over the skin's pairs.
+A skin of each particle's own reach, not the fastest particle's, leaves a third fewer pairs in a wave
+(docs/validation.md#the-cost-of-a-step); the cells, and so the order of the pairs, are those of `radius`.
 """
 from __future__ import annotations
 
@@ -20,7 +22,9 @@ from .jit import njit
 class NeighbourList(NamedTuple):
     offsets: np.ndarray  # int64, length n + 1
     indices: np.ndarray  # int32, neighbour indices, CSR order
-    radius: float
+    radius: float  # the cell size: no pair is farther apart
+    skin: np.ndarray | None = None  # per-particle skin s (pairs closer than core + s_a + s_b), None: radius
+    core: float = 0.0  # with `skin`
 
 
 @njit(cache=True)
@@ -59,15 +63,16 @@ def _block(c, nx, nz):
 
 
 @njit(cache=True)
-def _search(x, z, radius):
+def _search(x, z, radius, core, skin):
     """One pass over the particles: the candidates of a are the three columns of cells around its own, each
-    three cells high and contiguous in the binned order (cell = i nz + j), read from copies of x and z in that
-    order; the list is written into a buffer sized for every candidate, then cut to length."""
+    three cells high and contiguous in the binned order (cell = i nz + j), read from copies of x, z and the skin
+    in that order; a pair is kept closer than core + s_a + s_b (<= radius); the list is written into a buffer
+    sized for every candidate, then cut to length."""
     n = x.shape[0]
     cell, start, order, nx, nz = _bin(x, z, radius)
     xs = x[order]
     zs = z[order]
-    r2 = radius * radius
+    ss = skin[order]
     bound = 0
     for a in range(n):
         i0, i1, j0, j1 = _block(cell[a], nx, nz)
@@ -80,25 +85,79 @@ def _search(x, z, radius):
         i0, i1, j0, j1 = _block(cell[a], nx, nz)
         xa = x[a]
         za = z[a]
+        reach = core + skin[a]
         for i in range(i0, i1):
             for k in range(start[i * nz + j0], start[i * nz + j1]):
                 dx = xa - xs[k]
                 dz = za - zs[k]
                 b = order[k]
+                limit = reach + ss[k]
                 buffer[cursor] = b  # written always, kept if a neighbour: no branch to mispredict
-                cursor += (dx * dx + dz * dz < r2) & (b != a)
+                cursor += (dx * dx + dz * dz < limit * limit) & (b != a)
         offsets[a + 1] = cursor
     return offsets, buffer[:cursor].copy()
 
 
-def build_neighbour_list(x: np.ndarray, z: np.ndarray, radius: float) -> NeighbourList:
-    """All pairs closer than `radius`, by a cell list of cell size `radius`."""
+@njit(cache=True)
+def _block_spread(x, z, radius, u, w):
+    n = x.shape[0]
+    cell, start, order, nx, nz = _bin(x, z, radius)
+    cells = nx * nz
+    low_u = np.full(cells, np.inf)
+    high_u = np.full(cells, -np.inf)
+    low_w = np.full(cells, np.inf)
+    high_w = np.full(cells, -np.inf)
+    for a in range(n):
+        c = cell[a]
+        low_u[c] = min(low_u[c], u[a])
+        high_u[c] = max(high_u[c], u[a])
+        low_w[c] = min(low_w[c], w[a])
+        high_w[c] = max(high_w[c], w[a])
+    spread = np.empty(cells)
+    for c in range(cells):
+        if start[c + 1] == start[c]:
+            continue
+        i0, i1, j0, j1 = _block(c, nx, nz)
+        lu = lw = np.inf
+        hu = hw = -np.inf
+        for i in range(i0, i1):
+            for j in range(j0, j1):
+                d = i * nz + j
+                lu = min(lu, low_u[d])
+                hu = max(hu, high_u[d])
+                lw = min(lw, low_w[d])
+                hw = max(hw, high_w[d])
+        spread[c] = (hu - lu) + (hw - lw)
+    out = np.empty(n)
+    for a in range(n):
+        out[a] = spread[cell[a]]
+    return out
+
+
+def block_spread(x: np.ndarray, z: np.ndarray, radius: float, u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """For each particle, (max - min) of u plus that of w over the particles in the 3 x 3 cells of size `radius`
+    around its own: a bound on how far a neighbour's velocity, or a local average of it, is from its own."""
+    if x.shape[0] == 0:
+        return np.zeros(0)
+    return _block_spread(x, z, float(radius), u, w)
+
+
+def build_neighbour_list(x: np.ndarray, z: np.ndarray, radius: float, skin: np.ndarray | None = None,
+                         core: float = 0.0) -> NeighbourList:
+    """All pairs closer than `radius`, by a cell list of cell size `radius`; with a per-particle `skin`
+    (core + 2 max(skin) <= radius), the pairs closer than core + s_a + s_b."""
     if radius <= 0.0:
         raise ValueError(f"neighbour radius must be positive, got {radius}")
+    if skin is not None and x.shape[0] and core + 2.0 * float(skin.max()) > radius * (1.0 + 1e-12):
+        raise ValueError(f"neighbour skin: core {core} plus twice the largest skin {float(skin.max())} exceeds "
+                         f"the cell size {radius}")
     if x.shape[0] == 0:
-        return NeighbourList(np.zeros(1, np.int64), np.zeros(0, np.int32), radius)
-    offsets, indices = _search(x, z, float(radius))
-    return NeighbourList(offsets, indices, float(radius))
+        return NeighbourList(np.zeros(1, np.int64), np.zeros(0, np.int32), radius, skin, core)
+    if skin is None:
+        offsets, indices = _search(x, z, float(radius), float(radius), np.zeros(x.shape[0]))
+    else:
+        offsets, indices = _search(x, z, float(radius), float(core), np.ascontiguousarray(skin, dtype=np.float64))
+    return NeighbourList(offsets, indices, float(radius), skin, float(core))
 
 
 @njit(cache=True)

@@ -33,7 +33,7 @@ import numpy as np
 from . import operators
 from .free_surface import detect_free_surface, open_umbrella, unanchored_clusters, unsupported
 from .kernels import SUPPORT_RADIUS, kernel_id
-from .neighbours import NeighbourList, build_neighbour_list, within
+from .neighbours import NeighbourList, block_spread, build_neighbour_list, within
 from .geometry import open_region
 from .particles import FIXED, FLUID, Particles
 from .porous_drag import PorousDrag
@@ -63,6 +63,7 @@ class Projection:
                                      comm=decomposition.comm)
         self.solves = 0  # PPE solves so far, and their GMRES iterations together
         self.solve_iterations = 0
+        self.rebuilds = 0  # neighbour lists searched again within a step (`cover`)
         self._closed = False  # no free surface this step: pressure fixed at one particle
         self._rows = None  # the step's PPE unknowns and which rows are P = 0 (`_solve`)
         # the corrected Laplacian uses the corrected gradient's renormalisation, with its floor
@@ -89,6 +90,22 @@ class Projection:
         g = self.scene.physics.gravity
         return self.support + 2.2 * (max_speed + g * dt) * dt + g * dt * dt + 1e-6 * self.h
 
+    def skins(self, p: Particles, max_speed: float, dt: float) -> np.ndarray:
+        """Each particle's skin: the distance it may travel from r_n to any position of the step, at most half
+        the skin of `list_radius` (whose cells the list keeps). It moves u* dt, |u*| <= |u| + 2 g dt (a net
+        acceleration up to twice gravity), and the filtered positions add beta (u* - <u*>) dt, bounded by the spread
+        of the velocity over the 3 x 3 cells around it (`neighbours.block_spread`; at a porous interface the
+        average mixes the fast and the slow water) plus g dt for the neighbours' different accelerations; then the
+        solid lift g dt^2 and 0.01 dx for the density correction. Velocities 10 % over; a particle that travels
+        further makes `cover` search again (tests/test_neighbours.py)."""
+        g = self.scene.physics.gravity
+        radius = self.list_radius(max_speed, dt)
+        beta = self.scheme.noise_damping if self.scheme.operator_positions == "filtered" else 0.0
+        speed = np.sqrt(p.u * p.u + p.w * p.w)
+        spread = block_spread(p.x, p.z, radius, p.u, p.w) if beta > 0.0 else 0.0
+        own = 1.1 * (speed + 2.0 * g * dt + beta * (spread + g * dt)) * dt + g * dt * dt + 0.01 * self.scene.dx
+        return np.minimum(own, 0.5 * (radius - self.support))
+
     # -- the step ---------------------------------------------------------------------
     def advance(self, p: Particles, n: int, dt: float, max_speed: float) -> NeighbourList:
         """Advance the owned particles p[:n] by dt (p[n:] is the halo); returns the step's neighbour
@@ -98,7 +115,8 @@ class Projection:
         volume = p.mass / rho0
         coefficient = np.full(total, 1.0 / rho0)
         with self.timers.stage("neighbours"):
-            nl = build_neighbour_list(p.x, p.z, self.list_radius(max_speed, dt))
+            nl = build_neighbour_list(p.x, p.z, self.list_radius(max_speed, dt), self.skins(p, max_speed, dt),
+                                      self.support)
         anchor = (p.x.copy(), p.z.copy())
         near_n = self.near(nl, *anchor)
         u_star, w_star = self.predict(p, near_n, n, dt)
@@ -445,11 +463,18 @@ class Projection:
 
         Every list of a step is built at the step's start positions `anchor` (its radius covers the
         largest displacement from them), so one test, displacement from `anchor`, holds for all of
-        them; a list built at (x, z) would not cover later positions counted from `anchor`."""
-        moved = float(np.sqrt(np.max((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2))) if x.size else 0.0
-        moved = self.decomposition.max(moved)
-        if 2.0 * moved + margin <= nl.radius - self.support:
+        them; a list built at (x, z) would not cover later positions counted from `anchor`. A list with
+        per-particle skins holds if no particle moved more than its skin less half the margin; a new one takes
+        the fastest particle's reach for all."""
+        moved = np.sqrt((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2)
+        if nl.skin is None:
+            excess = (2.0 * float(moved.max()) + margin - (nl.radius - self.support)) if x.size else -1.0
+        else:
+            excess = float(np.max(moved + 0.5 * margin - nl.skin)) if x.size else -1.0
+        if self.decomposition.max(excess) <= 0.0:
             return nl
+        moved = self.decomposition.max(float(moved.max()) if x.size else 0.0)
+        self.rebuilds += 1
         log.debug("particles moved %.3g, beyond the skin; rebuilding the neighbour list", moved)
         with self.timers.stage("neighbours"):
             return build_neighbour_list(anchor[0], anchor[1], self.support + margin + 2.2 * moved)

@@ -75,3 +75,63 @@ def test_within_cuts_a_skinned_list_at_moved_positions_in_its_order():
         assert kept.tolist() == [b for b in full if b in expected[a]]
     with pytest.raises(ValueError, match="cannot give"):
         within(nl, x, z, support + 2 * skin)
+
+
+def test_a_per_particle_skin_keeps_the_pairs_within_the_core_and_both_skins_in_cell_order():
+    # pairs closer than core + s_a + s_b (brute force), in the order of the cells of the list's radius, which the
+    # uniform list of that radius has: a cut of either at positions each particle left by less than its own skin
+    # is the same list, in the same order (the step's sums do not change by a bit)
+    rng = np.random.default_rng(4)
+    n, core = 900, 0.04
+    x0, z0 = rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 0.5, n)
+    skin = rng.uniform(0.0, 0.01, n)
+    skin[::50] = 0.02  # a few fast particles: the cells are theirs
+    radius = core + 2 * 0.02
+    nl = build_neighbour_list(x0, z0, radius, skin, core)
+    uniform = build_neighbour_list(x0, z0, radius)
+    d = np.hypot(x0[:, None] - x0[None, :], z0[:, None] - z0[None, :])
+    reach = core + skin[:, None] + skin[None, :]
+    for a in range(n):
+        found = nl.indices[nl.offsets[a]:nl.offsets[a + 1]]
+        assert set(found) == set(np.flatnonzero((d[a] < reach[a]) & (np.arange(n) != a)))
+        full = uniform.indices[uniform.offsets[a]:uniform.offsets[a + 1]]
+        assert found.tolist() == [b for b in full if b in set(found)]
+    angle = rng.uniform(0.0, 2 * np.pi, n)
+    step = 0.999 * skin * rng.uniform(0.0, 1.0, n)
+    x, z = x0 + step * np.cos(angle), z0 + step * np.sin(angle)
+    near, near_uniform = within(nl, x, z, core), within(uniform, x, z, core)
+    assert near.offsets.tolist() == near_uniform.offsets.tolist()
+    assert near.indices.tolist() == near_uniform.indices.tolist()
+    assert sum(map(len, _brute(x, z, core))) == near.indices.size
+
+
+def test_a_skin_wider_than_the_cells_is_refused():
+    x = np.linspace(0.0, 1.0, 10)
+    with pytest.raises(ValueError, match="exceeds the cell size"):
+        build_neighbour_list(x, x, 0.1, np.full(10, 0.04), 0.05)
+
+
+def test_a_particle_beyond_its_own_skin_makes_the_step_search_again():
+    # the step's list takes each particle's own reach (`Projection.skins`); one particle moved past it must make
+    # `cover` give a list that holds every pair within the support at the new positions
+    import pisph
+    from pisph.particles import FLUID
+
+    sim = pisph.Simulation(pisph.load_case("still_water"))
+    proj, p = sim.projection, sim.particles
+    dt = 1e-3
+    skin = proj.skins(p, 0.0, dt)
+    nl = build_neighbour_list(p.x, p.z, proj.list_radius(0.0, dt), skin, proj.support)
+    anchor = (p.x.copy(), p.z.copy())
+    assert proj.cover(nl, anchor, p.x + 0.9 * skin, p.z) is nl  # everyone inside their own skins
+    x = p.x.copy()
+    fluid = np.flatnonzero(p.kind == FLUID)
+    mover = fluid[fluid.size // 2]
+    x[mover] += 0.3 * proj.support  # far beyond its skin (about 0.1 mm at rest: 0.01 dx and gravity's terms)
+    assert skin[mover] < 0.01 * proj.support
+    covered = proj.cover(nl, anchor, x, p.z)
+    assert covered is not nl and proj.rebuilds == 1
+    near = within(covered, x, p.z, proj.support)
+    d = np.hypot(x - x[mover], p.z - p.z[mover])
+    expected = set(np.flatnonzero((d < proj.support) & (np.arange(x.size) != mover)))
+    assert set(near.indices[near.offsets[mover]:near.offsets[mover + 1]]) == expected
