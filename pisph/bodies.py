@@ -2,7 +2,8 @@
 
 Each body is a set of solid particles (`Particles.body`) that moves rigidly in x. A step asks every
 body, in this order: `set_velocity` (the velocity over the coming step, before the halo is built),
-`wall_condition` (what the wall pressure of the projection sees), `move` (after the projection),
+`wall_condition` (what the wall pressure of the projection sees), `move` (with the fluid's move to r_{n+1},
+before the density correction and the shifting: `projection.Projection.move_bodies`),
 and `bounds` (the wall lines the fluid stays between, for the diagnostics and the failure check).
 Only the bodies a scene has are made.
 

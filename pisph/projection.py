@@ -107,8 +107,8 @@ class Projection:
         return np.minimum(own, 0.5 * (radius - self.support))
 
     # -- the step ---------------------------------------------------------------------
-    def advance(self, p: Particles, n: int, dt: float, max_speed: float) -> NeighbourList:
-        """Advance the owned particles p[:n] by dt (p[n:] is the halo); returns the step's neighbour
+    def advance(self, p: Particles, n: int, dt: float, max_speed: float, time: float = 0.0) -> NeighbourList:
+        """Advance the owned particles p[:n] by dt from `time` (p[n:] is the halo); returns the step's neighbour
         list (with its skin), valid at r_{n+1}, with the halo's positions and velocities refreshed."""
         total = len(p)
         rho0 = self.scene.physics.rho0
@@ -163,6 +163,7 @@ class Projection:
             u_new, w_new = self.correct(p, near_g, xg, zg, pressure, u_star, w_star, volume, coefficient, dt, n)
             self.move(p, n, u_new, w_new, dt)
             p.p, p.rho, p.free_surface = pressure, rho_star, surface
+        self.move_bodies(p, n, time, dt)
         self._exchange_positions(p, p.u, p.w)
         nl = self.cover(nl, anchor, p.x, p.z)
         if self.scheme.ppe_source == "divergence_free":
@@ -350,6 +351,15 @@ class Projection:
         p.x[:n] = np.where(fluid, p.x[:n] + step_u * dt, p.x[:n])
         p.z[:n] = np.where(fluid, p.z[:n] + step_w * dt, p.z[:n])
         p.u[:n], p.w[:n] = u_new, w_new
+
+    def move_bodies(self, p: Particles, n: int, time: float, dt: float) -> None:
+        """Each moving body to r_{n+1} with the fluid, before the density correction and the shifting weigh the
+        fluid against it: with a body left at r_n, the fluid that followed a receding wall read as pressed
+        against it, the correction pushed the wall's first column off by about u_w dt a step, and its density
+        fell until particles deep in the water tested as free surface (P = 0; tests/test_flume.py)."""
+        with self.timers.stage("other"):
+            for body in self.bodies:
+                body.move(p, n, time, dt)
 
     def correct_density(self, p: Particles, nl: NeighbourList, n: int, dt: float, surface, volume, coefficient):
         """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho0 - rho_{n+1})/(rho0

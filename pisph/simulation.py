@@ -72,8 +72,6 @@ class Simulation:
         self._post_stages: list[Callable[[NeighbourList, float], None]] = []
         if self.scheme.shifting:
             self._post_stages.append(self._shift)
-        if self.bodies:
-            self._post_stages.append(self._move_bodies)
         if scene.damping:
             self.damping = DampingZone(scene.damping, scene.tank.x_max, scene.still_water_depth, scene.physics.gravity)
             self._post_stages.append(self._damp)
@@ -246,7 +244,7 @@ class Simulation:
             # Halo: the neighbour-list radius twice over, for the wall particles' own fluid neighbours.
             self.particles = decomposition.build_halo(owned, 2.0 * self.projection.list_radius(max_speed, dt))
             self.n_owned = decomposition.n_owned
-        nl = self.projection.advance(self.particles, self.n_owned, dt, max_speed)
+        nl = self.projection.advance(self.particles, self.n_owned, dt, max_speed, self.time)
         for stage in self._post_stages:
             stage(nl, dt)
         self.time += dt
@@ -313,12 +311,6 @@ class Simulation:
             p.x[:n], p.z[:n], p.u[:n], p.w[:n] = x, z, u, w
         with self.timers.stage("halo_exchange"):
             self.decomposition.update_halo_positions(p.x, p.z, p.u, p.w)
-
-    def _move_bodies(self, nl: NeighbourList, dt: float) -> None:
-        """Each moving body to where it is at the end of the step (owned particles)."""
-        with self.timers.stage("other"):
-            for body in self.bodies:
-                body.move(self.particles, self.n_owned, self.time, dt)
 
     def _damp(self, nl: NeighbourList, dt: float) -> None:
         p, n = self.particles, self.n_owned

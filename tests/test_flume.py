@@ -289,3 +289,38 @@ def test_a_particle_past_the_moved_end_wall_stops_the_run_and_one_in_front_of_it
     with pytest.raises(SimulationError, match=f"particle {int(p.gid[last])} left the tank"):
         sim._check_state()
     sim.close()
+
+
+def test_the_water_follows_a_receding_end_wall_without_tearing_off_it(monkeypatch):
+    # The absorbing wall driven out at 0.2 m/s (reached in 0.1 s): the fluid column next to it keeps its density
+    # and no particle under the surface there tests as free surface (P = 0). With the wall moved to r_{n+1} only
+    # after the density correction (and the shifting), the correction read the water that followed it as pressed
+    # against it and pushed it off by about u_w dt a step: the column's density fell by 0.04 in 0.2 s at the
+    # breakwater's wall and particles down to the foot got P = 0 (docs/validation.md#breakwater). Bounds: the
+    # column's mean density within 1 % of rho0 after the first 0.1 s (measured: 0.6 % with the wall moved with the
+    # fluid, 4.9 % without), and no surface flag more than 3 dx under the surface.
+    from pisph.bodies import AbsorbingWall
+
+    def driven(self, p, n, time):
+        self.velocity = min(2.0 * time, 0.2)
+        return self.velocity
+
+    monkeypatch.setattr(AbsorbingWall, "measure", driven)
+    scene = _flume(**{"absorber": {"room": 0.3}, "damping": None, "wave_maker.amplitude": 0.001, "t_end": 0.3})
+    sim = pisph.Simulation(scene)
+    wall, = [b for b in sim.bodies if isinstance(b, AbsorbingWall)]
+    dx, worst_density, deep_flags = scene.dx, 0.0, 0
+    while sim.time < 0.3 - 1e-9:
+        sim.step()
+        p, n = sim.particles, sim.n_owned
+        face = wall.start + wall.position
+        column = (p.kind[:n] == FLUID) & (p.x[:n] > face - dx)
+        surface_z = p.z[:n][column].max()
+        deep = column & (p.z[:n] < surface_z - 3 * dx)
+        if sim.time > 0.1:
+            worst_density = max(worst_density, abs(p.rho[:n][deep].mean() / scene.physics.rho0 - 1.0))
+        deep_flags += int(p.free_surface[:n][deep].sum())
+    assert wall.position > 0.04  # the wall did recede
+    assert worst_density < 0.01
+    assert deep_flags == 0
+    sim.close()
