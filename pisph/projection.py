@@ -107,7 +107,7 @@ class Projection:
         return np.minimum(own, 0.5 * (radius - self.support))
 
     # -- the step ---------------------------------------------------------------------
-    def advance(self, p: Particles, n: int, dt: float, max_speed: float, time: float = 0.0) -> NeighbourList:
+    def advance(self, p: Particles, n: int, dt: float, max_speed: float, time: float) -> NeighbourList:
         """Advance the owned particles p[:n] by dt from `time` (p[n:] is the halo); returns the step's neighbour
         list (with its skin), valid at r_{n+1}, with the halo's positions and velocities refreshed."""
         total = len(p)
