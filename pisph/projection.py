@@ -10,6 +10,7 @@
   interface      P of the band along a porous zone's edge Shepard-averaged        (section 5.5, `porous_interface.py`)
   correct        u_{n+1} = u* - c grad(P) dt                                              (Eq. 11-12)
   move           r_{n+1} = r_n + (u_{n+1} + u_n) dt / 2, or r_n + u_{n+1} dt              (Eq. 13)
+  bodies         the piston and the absorbing wall to r_{n+1} with the fluid                (`move_bodies`)
   density        (divergence-free schemes) a second solve moves the particles back to rho0 (Hu & Adams 2007)
 
 Which variant of each stage runs is the scene's scheme (`schemes.py`), fixed at construction. The PPE and

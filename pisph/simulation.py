@@ -1,9 +1,9 @@
 """A simulation: a scene's particles advanced in time, with output and failure checks.
 
 A step is a list of stages decided once, at construction, from what the scene holds: the moving bodies
-set their velocities (`bodies.py`), the projection advances the particles (`projection.Projection`),
-then, only where the scene needs them, particle shifting (the scheme's), the bodies move, and the damping
-zone slows the fluid in it. A stage the scene does not need is not in the list.
+set their velocities (`bodies.py`), the projection advances the particles and moves the bodies with them
+(`projection.Projection`), then, only where the scene needs them, particle shifting (the scheme's) and the
+damping zone, which slows the fluid in it. A stage the scene does not need is not in the list.
 """
 from __future__ import annotations
 
