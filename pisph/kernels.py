@@ -24,38 +24,36 @@ SUPPORT_RADIUS = 2.0  # in units of h, for both kernels
 
 @njit(cache=True, inline="always")
 def kernel_value(r: float, h: float, kernel: int) -> float:
-    """W(r, h) for the kernel with id `kernel` (2-D normalisation)."""
+    """W(r, h) for the kernel with id `kernel` (2-D normalisation); 0 for r >= 2h.
+
+    Without a branch on q: the cubic spline is 0.25 (2 - q)_+^3 - (1 - q)_+^3, which expands to the
+    two pieces above. In disordered particles the side of q = 1 a neighbour falls on is random, so a
+    branch on it is often mispredicted (tests/test_kernels.py checks the pieces)."""
     q = r / h
-    if q >= 2.0:
-        return 0.0
     if kernel == CUBIC_SPLINE:
         sigma = 10.0 / (7.0 * math.pi * h * h)
-        if q < 1.0:
-            return sigma * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-        t = 2.0 - q
-        return sigma * 0.25 * t * t * t
+        t2 = max(2.0 - q, 0.0)
+        t1 = max(1.0 - q, 0.0)
+        return sigma * (0.25 * t2 * t2 * t2 - t1 * t1 * t1)
     sigma = 7.0 / (4.0 * math.pi * h * h)
-    t = 1.0 - 0.5 * q
+    t = max(1.0 - 0.5 * q, 0.0)
     return sigma * t * t * t * t * (2.0 * q + 1.0)
 
 
 @njit(cache=True, inline="always")
 def kernel_derivative(r: float, h: float, kernel: int) -> float:
-    """dW/dr (<= 0) for the kernel with id `kernel`.
+    """dW/dr (<= 0) for the kernel with id `kernel`; 0 for r >= 2h, without a branch on q (`kernel_value`).
 
     The gradient is grad_a W_ab = (r_ab / |r_ab|) dW/dr.
     """
     q = r / h
-    if q >= 2.0:
-        return 0.0
     if kernel == CUBIC_SPLINE:
         sigma = 10.0 / (7.0 * math.pi * h * h * h)
-        if q < 1.0:
-            return sigma * (-3.0 * q + 2.25 * q * q)
-        t = 2.0 - q
-        return -sigma * 0.75 * t * t
+        t2 = max(2.0 - q, 0.0)
+        t1 = max(1.0 - q, 0.0)
+        return sigma * (3.0 * t1 * t1 - 0.75 * t2 * t2)
     sigma = 7.0 / (4.0 * math.pi * h * h * h)
-    t = 1.0 - 0.5 * q
+    t = max(1.0 - 0.5 * q, 0.0)
     return -sigma * 5.0 * q * t * t * t
 
 

@@ -57,3 +57,23 @@ def test_cubic_spline_normalisation_constant():
     # Eq. (21): W(0) = 10 / (7 pi h^2).
     h = 0.02
     assert kernel_value(0.0, h, CUBIC_SPLINE) == pytest.approx(10.0 / (7.0 * math.pi * h * h), rel=1e-12)
+
+
+def test_cubic_spline_equals_the_papers_two_pieces_and_vanishes_beyond_the_support():
+    # kernel_value evaluates Eq. (21) without a branch on q; its pieces, written out, must agree to round-off
+    # (1e-14 relative: a few operations on numbers of order one), and beyond 2h (pairs of a list with a skin)
+    # both W and dW/dr are exactly 0.
+    h = 0.013
+    sigma = 10.0 / (7.0 * math.pi * h * h)
+    for q in np.linspace(0.0, 3.0, 301):
+        if q < 1.0:
+            piece, slope = 1.0 - 1.5 * q * q + 0.75 * q ** 3, -3.0 * q + 2.25 * q * q
+        elif q < 2.0:
+            piece, slope = 0.25 * (2.0 - q) ** 3, -0.75 * (2.0 - q) ** 2
+        else:
+            piece = slope = 0.0
+        assert kernel_value(q * h, h, CUBIC_SPLINE) == pytest.approx(sigma * piece, rel=1e-14, abs=1e-14 * sigma)
+        assert kernel_derivative(q * h, h, CUBIC_SPLINE) == pytest.approx(sigma / h * slope, rel=1e-14,
+                                                                          abs=1e-14 * sigma / h)
+    for kernel in KERNELS:
+        assert kernel_value(2.5 * h, h, kernel) == 0.0 and kernel_derivative(2.5 * h, h, kernel) == 0.0
