@@ -4,7 +4,9 @@ Each rank owns the particles whose x lies in its slab [cut_r, cut_{r+1}); the
 local arrays hold the owned particles first and the halo (copies of the
 neighbouring ranks' particles within `halo_width` of the slab edges) after
 them, each with its global id. Slabs are cut for equal particle counts and
-re-cut when the imbalance grows past `rebalance_threshold`. On one rank every
+re-cut when the imbalance grows past `rebalance_threshold` (2 %: the water a solitary wave
+carries across a cut is a few per cent of the particles, which a 10 % threshold never re-cut; a re-cut
+costs one migration and one AMG set-up, the imbalance a share of every step). On one rank every
 call returns at once, so the Python API runs without mpirun.
 """
 from __future__ import annotations
@@ -20,7 +22,7 @@ LEFT, RIGHT = 0, 1
 class Decomposition:
     """The ranks' slabs of the particles along x, and the collective operations on them."""
 
-    def __init__(self, comm: MPI.Comm | None = None, rebalance_threshold: float = 0.1,
+    def __init__(self, comm: MPI.Comm | None = None, rebalance_threshold: float = 0.02,
                  period: float | None = None) -> None:
         self.comm = comm if comm is not None else MPI.COMM_WORLD
         self.rank = self.comm.Get_rank()

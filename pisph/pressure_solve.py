@@ -117,6 +117,7 @@ class PressureSolver:
         self.ksp = self._make_ksp()
         self.matrix = None
         self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
+        self._vectors = None  # (b, x) of the matrix's layout, kept while the number of rows stays (`_run`)
         self.rtol = self.ksp.getTolerances()[0]  # the scene's, or the command line's
         self._rtol = self.rtol  # the present solve's
         # The AMG hierarchy of one step preconditions the next ones well (particles move little): it is rebuilt
@@ -172,9 +173,13 @@ class PressureSolver:
 
     def _run(self, rhs, guess, fixed, follow, rtol, resized, matrix_seconds) -> tuple[np.ndarray, SolveStats]:
         """KSP on self.matrix for `rhs` from `guess`, with the rebuild decision and the retry of `solve`."""
-        b = self.matrix.createVecLeft()
+        # The right-hand side and solution vectors are kept from solve to solve while the rows' layout stays:
+        # creating a parallel vector is a collective call, a point where one rank waits for the other.
+        if resized or self._vectors is None:
+            self._destroy_vectors()
+            self._vectors = (self.matrix.createVecLeft(), self.matrix.createVecRight())
+        b, x = self._vectors
         b.array[:] = rhs
-        x = self.matrix.createVecRight()
         x.array[:] = guess
         self._fixed = fixed
         self._rtol = self.rtol if rtol is None else rtol
@@ -203,9 +208,13 @@ class PressureSolver:
         if self._base[kind] is None:
             self._base[kind] = stats.iterations
         self._excess += max(stats.iterations - self._base[kind], 0)
-        b.destroy()
-        x.destroy()
         return result, stats
+
+    def _destroy_vectors(self) -> None:
+        if self._vectors is not None:
+            for vector in self._vectors:
+                vector.destroy()
+            self._vectors = None
 
     def _rebuild_reason(self, resized: bool, follow: bool, fixed: np.ndarray | None) -> str | None:
         """Why this solve builds a new AMG hierarchy (None: it reuses the last one); see `__init__`. The same
@@ -293,4 +302,5 @@ class PressureSolver:
         if self.matrix is not None:
             self.matrix.destroy()
             self.matrix = None
+        self._destroy_vectors()
         self.ksp.destroy()
