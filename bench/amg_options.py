@@ -36,6 +36,11 @@ VARIANTS = {
     "P_max 2": {B + "P_max": "2"},
     "agg_nl 1": {B + "agg_nl": "1"},
     "strong 0.5": {B + "strong_threshold": "0.5"},
+    "coarse 500": {B + "max_coarse_size": "500"},
+    "coarse 2000": {B + "max_coarse_size": "2000"},
+    "gmres right": {"ksp_type": "gmres", "ksp_pc_side": "right"},
+    "l1-GS": {B + "relax_type_down": "l1-Gauss-Seidel", B + "relax_type_up": "backward-l1-Gauss-Seidel"},
+    "trunc 0.5": {B + "truncfactor": "0.5"},
 }
 
 
