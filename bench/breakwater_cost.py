@@ -13,6 +13,8 @@ key=value: scene overrides of the case (courant=0.3, ...); --out keeps the run's
    particle-step, the stage split (`pisph.profiling.STAGES`, summed over the run on rank 0; "other" is what
    the stage timers do not see: output, diagnostics, Python between the stages), and PETSc's event summary
    lines for the solve (KSPSolve, PCSetUp, PCApply, MatMult, the matrix creation).
+3. The host's speed just before and just after the run (`machine.probe`): compare two runs' wall times only
+   where their probes agree.
 
 Prints a table and writes JSON. A benchmark, not a test: it never fails on a time.
 """
@@ -28,7 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from machine import stamp
+from machine import probe, stamp
 
 ROOT = Path(__file__).resolve().parent.parent
 EVENTS = ("KSPSolve", "KSPSetUp", "PCSetUp", "PCApply", "MatMult", "MatAssemblyBegin", "MatAssemblyEnd", "VecMDot",
@@ -80,7 +82,9 @@ def main() -> None:
         cold, _ = _run(args.ranks, [*base, f"t_end={args.cold_t_end}"], tmp / "cold", cache, [])
         warm, _ = _run(args.ranks, [*base, f"t_end={args.cold_t_end}"], tmp / "warm", cache, [])
         run = Path(args.out).resolve() if args.out else tmp / "run"
+        host_before = probe()
         wall, stdout = _run(args.ranks, [*base, f"t_end={args.t_end}"], run, cache, ["-log_view"])
+        host_after = probe()
         summary = json.loads((run / "summary.json").read_text())
     steps, particles = summary["steps"], summary["n_particles"]
     stages = {k: 1e3 * v / steps for k, v in summary["stage_seconds"].items()}
@@ -98,6 +102,7 @@ def main() -> None:
         "cold_start": {"t_end": args.cold_t_end, "first_run_s": cold, "second_run_s": warm,
                        "compilation_s": cold - warm},
         "transmission": summary.get("transmission"),
+        "host_probe": {"before": host_before, "after": host_after},
     }
     print(f"breakwater dx = {args.dx} m, {particles} particles, {args.ranks} ranks, t_end {args.t_end} s: "
           f"{steps} steps, {summary['wall_seconds']:.1f} s wall ({wall:.1f} s with start-up), "
@@ -111,6 +116,8 @@ def main() -> None:
         print(f"{name:16s} {event['count']:8.0f} {event['max_time_s']:9.3f}")
     print(f"first run to t = {args.cold_t_end} s: {cold:.1f} s (empty numba cache), second: {warm:.1f} s; "
           f"compilation {cold - warm:.1f} s")
+    print(f"host (bench/machine.py probe) before / after: {host_before['pair_ns']} / {host_after['pair_ns']} ns a pair, "
+          f"{host_before['copy_gb_s']} / {host_after['copy_gb_s']} GB/s")
     Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {args.json}")
 
