@@ -1,6 +1,6 @@
 """What every benchmark's JSON records of where and when it was measured, and how fast the host was then.
 
-This machine is a shared virtual host: the same run's wall time moves by 10-20 % within an hour
+This machine is a shared virtual host: the same run's wall time moves with the host's load within an hour
 (docs/validation.md, "The cost of a step"). `probe` times two fixed pieces of work, a particle loop and a memory
 copy, so that two benchmark runs can be told apart by the host's speed as well as by the code's.
 """
