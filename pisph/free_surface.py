@@ -66,7 +66,6 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
     Simpler than the paper in two ways: the normal is not renormalised (Marrone's -B grad C), and
     V_b = m_b / rho0."""
     out = np.zeros(n_out, np.bool_)
-    reach = math.sqrt(2.0) * h
     for a in range(n_out):
         if kind[a] != FLUID:
             continue
@@ -88,37 +87,43 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
             mxx -= dw * rx * rx
             mxz -= dw * rx * rz
             mzz -= dw * rz * rz
-        smallest = symmetric_eigenvalues(mxx, mxz, mzz)[1]
-        if by_a_solid and smallest <= FILM_EIGENVALUE:
-            out[a] = True  # a filament along a wall
-            continue
-        if by_a_solid or smallest > UMBRELLA_EIGENVALUE:
-            continue
-        norm = math.sqrt(gx * gx + gz * gz)
-        if norm == 0.0:
-            out[a] = True  # no neighbour in reach: nothing over it either
-            continue
-        nx = -gx / norm
-        nz = -gz / norm
-        tx = x[a] + h * nx
-        tz = z[a] + h * nz
-        covered = False
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            if b == a:
-                continue
-            rx = x[b] - x[a]
-            rz = z[b] - z[a]
-            qx = x[b] - tx
-            qz = z[b] - tz
-            if rx * rx + rz * rz >= reach * reach:
-                covered = qx * qx + qz * qz < h * h
-            else:
-                covered = abs(-nz * qx + nx * qz) + abs(nx * qx + nz * qz) < h
-            if covered:
-                break
-        out[a] = not covered
+        out[a] = umbrella_open(a, offsets, indices, x, z, h, gx, gz, mxx, mxz, mzz, by_a_solid)
     return out
+
+
+@njit(cache=True, inline="always")
+def umbrella_open(a, offsets, indices, x, z, h, gx, gz, mxx, mxz, mzz, by_a_solid):
+    """`open_umbrella`'s verdict on fluid particle a from its sums over the pairs: grad C = (gx, gz) and
+    M = [[mxx, mxz], [mxz, mzz]] (both with V_b = m_b / rho0), and whether a solid is in its support; the scan of
+    the region over it when its support is truncated (`predicted_pass` makes the sums in its own pass)."""
+    smallest = symmetric_eigenvalues(mxx, mxz, mzz)[1]
+    if by_a_solid and smallest <= FILM_EIGENVALUE:
+        return True  # a filament along a wall
+    if by_a_solid or smallest > UMBRELLA_EIGENVALUE:
+        return False
+    norm = math.sqrt(gx * gx + gz * gz)
+    if norm == 0.0:
+        return True  # no neighbour in reach: nothing over it either
+    nx = -gx / norm
+    nz = -gz / norm
+    tx = x[a] + h * nx
+    tz = z[a] + h * nz
+    reach = math.sqrt(2.0) * h
+    for k in range(offsets[a], offsets[a + 1]):
+        b = indices[k]
+        if b == a:
+            continue
+        rx = x[b] - x[a]
+        rz = z[b] - z[a]
+        qx = x[b] - tx
+        qz = z[b] - tz
+        if rx * rx + rz * rz >= reach * reach:
+            covered = qx * qx + qz * qz < h * h
+        else:
+            covered = abs(-nz * qx + nx * qz) + abs(nx * qx + nz * qz) < h
+        if covered:
+            return False
+    return True
 
 
 @njit(cache=True)

@@ -32,7 +32,7 @@ import logging
 import numpy as np
 
 from . import operators
-from .free_surface import detect_free_surface, open_umbrella, unanchored_clusters, unsupported
+from .free_surface import detect_free_surface, unanchored_clusters, unsupported
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, block_spread, build_neighbour_list, within
 from .geometry import open_region
@@ -40,6 +40,7 @@ from .particles import FIXED, FLUID, Particles
 from .porous_drag import PorousDrag
 from .porous_interface import InterfaceTreatment
 from .ppe_assembly import assemble_ppe_blocks, coefficient_jump_flux
+from .predicted_pass import predicted_pass
 from .pressure_solve import INDEX_SAMPLE, PressureSolver
 from .profiling import StageTimers
 from .scene import Scene
@@ -139,10 +140,10 @@ class Projection:
         # only cost one more cut)
         near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
-            rho_star = operators.predicted_density(near_star.offsets, near_star.indices, x_star, z_star, p.mass,
-                                                   p.kind, self.h, self.kernel, n, lift)
-            surface = self.free_surface(p, near_star, x_star, z_star, rho_star, n)
-            source = self._source(p, near_star, x_star, z_star, u_star, w_star, volume, rho_star, dt, n)
+            rho_star, divergence, umbrella_open = self.predicted_sums(p, near_star, x_star, z_star, u_star, w_star,
+                                                                      n, lift)
+            surface = self.free_surface(p, rho_star, umbrella_open, n)
+            source = self._source(rho_star, divergence, dt, n)
             if self._jump_source:
                 source = source - self.coefficient_jump_source(p, near_g, xg, zg, u_star, w_star, volume, coefficient,
                                                                dt, n)
@@ -244,37 +245,38 @@ class Projection:
         [film] = self._local(total, film)
         return surface, film
 
-    def free_surface(self, p, nl, x_star, z_star, rho_star, n) -> np.ndarray:
+    def predicted_sums(self, p, nl, x_star, z_star, u_star, w_star, n, lift):
+        """(rho*, div u*, umbrella-open) at r* in one pass over the pairs (`predicted_pass`): rho* of Eq. (16) with the
+        solid lift, div u* where the source needs it (with porous zones of u* before the drag, kept by
+        `porous_drag`), the umbrella test where the scheme has it."""
+        u, w = self._prediction if self._jump_source else (u_star, w_star)
+        return predicted_pass(nl.offsets, nl.indices, x_star, z_star, u, w, p.mass, self.scene.physics.rho0, p.kind,
+                              self.h, self.kernel, n, lift, self.scheme.surface_detection == "density_or_umbrella",
+                              self.scheme.ppe_source == "divergence_free")
+
+    def free_surface(self, p, rho_star, umbrella_open, n) -> np.ndarray:
         """Surface particles of the owned fluid: rho* < ratio rho0 (section 5.1), and with the umbrella
         test also a particle with nothing over it (Marrone et al. 2010; `free_surface.open_umbrella`)."""
         rho0 = self.scene.physics.rho0
-        surface = detect_free_surface(rho_star, p.kind[:n], rho0, self.scheme.free_surface_ratio)
-        if self.scheme.surface_detection == "density_or_umbrella":
-            surface |= open_umbrella(nl.offsets, nl.indices, x_star, z_star, p.mass, rho0, p.kind, self.h,
-                                     self.kernel, n)
-        return surface
+        return detect_free_surface(rho_star, p.kind[:n], rho0, self.scheme.free_surface_ratio) | umbrella_open
 
-    def density_invariant_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
+    def density_invariant_source(self, rho_star, divergence, dt, n):
         """S = alpha (rho0 - rho*)/(rho0 dt^2) (Eq. 10; alpha = density_relaxation, 1 in the paper)."""
         rho0 = self.scene.physics.rho0
         return self.scheme.density_relaxation * (rho0 - rho_star) / (rho0 * dt * dt)
 
-    def divergence_free_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
-        """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form."""
-        return operators.velocity_divergence(nl.offsets, nl.indices, x_star, z_star, u_star, w_star, p.mass,
-                                             np.full(len(p), self.scene.physics.rho0), p.kind, self.h, self.kernel,
-                                             n) / dt
+    def divergence_free_source(self, rho_star, divergence, dt, n):
+        """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form (`predicted_sums`)."""
+        return divergence / dt
 
-    def porous_divergence_free_source(self, p, nl, x_star, z_star, u_star, w_star, volume, rho_star, dt, n):
+    def porous_divergence_free_source(self, rho_star, divergence, dt, n):
         """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (kept by
-        `porous_drag`; the u_star given is the dragged one), the first part here and J, the coefficient's jump, in
+        `porous_drag`; `predicted_sums` takes its divergence), the first part here and J, the coefficient's jump, in
         `coefficient_jump_source` at the matrix's positions. The plain div(u*/(1 + dt a))/dt differs from it
         by a discretisation error where c jumps: in still water beside a porous block it made
         (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
         K_p = 1e-10 m^2."""
-        u_raw, w_raw = self._prediction
-        return self._factor[:n] * self.divergence_free_source(p, nl, x_star, z_star, u_raw, w_raw, volume, rho_star,
-                                                              dt, n)
+        return self._factor[:n] * divergence / dt
 
     def coefficient_jump_source(self, p, nl, x, z, u_star, w_star, volume, coefficient, dt, n):
         """rho0 J(u*)/dt (`ppe_assembly.coefficient_jump_flux`), u* before the drag, at the matrix's positions."""

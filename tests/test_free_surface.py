@@ -130,3 +130,35 @@ def test_a_filament_along_a_wall_is_a_surface_particle():
     middle = (kind == FLUID) & (np.abs(fz.mean() - z) < 5 * DX)  # away from the column's open ends
     assert rho[middle].min() > 0.95 * RHO0 and not detect_free_surface(rho, kind, RHO0, 0.95)[middle].any()
     assert umbrella[middle].all() and not umbrella[kind != FLUID].any()
+
+
+def test_the_pass_at_the_predicted_positions_equals_its_three_kernels():
+    # predicted_pass makes rho*, the umbrella test and div u* in one loop over the pairs; on a jittered layer on a
+    # wall, with a free surface, a solid lift and a velocity field, it must give what predicted_density,
+    # open_umbrella and velocity_divergence give: the densities and divergences to round-off (1e-12 of their
+    # scale: sums of some 20 terms, added in another order), the surface flags exactly.
+    from pisph.operators import velocity_divergence
+    from pisph.predicted_pass import predicted_pass
+
+    gx, gz = np.meshgrid((np.arange(30) + 0.5) * DX, (np.arange(12) + 0.5) * DX)
+    rng = np.random.default_rng(7)
+    x, z = gx.ravel() + rng.uniform(-0.2, 0.2, gx.size) * DX, gz.ravel() + rng.uniform(-0.2, 0.2, gx.size) * DX
+    wx, wz = np.meshgrid((np.arange(30) + 0.5) * DX, -(np.arange(3) + 0.5) * DX)
+    kind = np.r_[np.full(x.size, FLUID, np.int8), np.full(wx.size, WALL, np.int8)]
+    x, z = np.r_[x, wx.ravel()], np.r_[z, wz.ravel()]
+    u, w = np.sin(20.0 * x) * (kind == FLUID), np.cos(15.0 * z) * z * (kind == FLUID)
+    mass = np.full(x.size, RHO0 * DX * DX)
+    kernel, lift = kernel_id("cubic_spline"), 0.05 * DX
+    nl = build_neighbour_list(x, z, 2.0 * H + lift)
+    rho, div, umbrella = predicted_pass(nl.offsets, nl.indices, x, z, u, w, mass, RHO0, kind, H, kernel, x.size, lift,
+                                        True, True)
+    assert np.allclose(rho, predicted_density(nl.offsets, nl.indices, x, z, mass, kind, H, kernel, x.size, lift),
+                       rtol=1e-12, atol=0.0)
+    expected = velocity_divergence(nl.offsets, nl.indices, x, z, u, w, mass, np.full(x.size, RHO0), kind, H, kernel,
+                                   x.size)
+    assert np.allclose(div, expected, rtol=0.0, atol=1e-12 * np.abs(expected).max())
+    flags = open_umbrella(nl.offsets, nl.indices, x, z, mass, RHO0, kind, H, kernel, x.size)
+    assert flags.sum() >= 25 and np.array_equal(umbrella, flags)  # the top row is flagged, the same particles
+    off_rho, off_div, off_umbrella = predicted_pass(nl.offsets, nl.indices, x, z, u, w, mass, RHO0, kind, H, kernel,
+                                                    x.size, lift, False, False)
+    assert np.array_equal(off_rho, rho) and not off_div.any() and not off_umbrella.any()
