@@ -25,7 +25,6 @@ import math
 import numpy as np
 
 from .jit import njit
-from .kernels import kernel_derivative
 from .operators import symmetric_eigenvalues
 from .particles import FLUID
 
@@ -41,7 +40,6 @@ def detect_free_surface(rho: np.ndarray, kind: np.ndarray, rho0: float, ratio: f
     return (kind == FLUID) & (rho < ratio * rho0)
 
 
-@njit(cache=True)
 def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
     """Fluid particles a < n_out whose support is truncated and that have no neighbour (of any kind)
     in the scan region over them (Marrone et al. 2010).
@@ -65,30 +63,11 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
 
     Simpler than the paper in two ways: the normal is not renormalised (Marrone's -B grad C), and
     V_b = m_b / rho0."""
-    out = np.zeros(n_out, np.bool_)
-    for a in range(n_out):
-        if kind[a] != FLUID:
-            continue
-        gx = gz = 0.0
-        mxx = mxz = mzz = 0.0
-        by_a_solid = False
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            rx = x[a] - x[b]
-            rz = z[a] - z[b]
-            r = math.sqrt(rx * rx + rz * rz)
-            if r == 0.0:
-                continue
-            dw = kernel_derivative(r, h, kernel) * mass[b] / (rho0 * r)
-            if dw != 0.0 and kind[b] != FLUID:
-                by_a_solid = True
-            gx += dw * rx
-            gz += dw * rz
-            mxx -= dw * rx * rx
-            mxz -= dw * rx * rz
-            mzz -= dw * rz * rz
-        out[a] = umbrella_open(a, offsets, indices, x, z, h, gx, gz, mxx, mxz, mzz, by_a_solid)
-    return out
+    from .predicted_pass import predicted_pass  # which makes the umbrella's sums in the step's pass at r*
+
+    still = np.zeros(x.shape[0])
+    return predicted_pass(offsets, indices, x, z, still, still, mass, rho0, kind, h, kernel, n_out, 0.0, True,
+                          False)[2]
 
 
 @njit(cache=True, inline="always")

@@ -132,11 +132,13 @@ def test_a_filament_along_a_wall_is_a_surface_particle():
     assert umbrella[middle].all() and not umbrella[kind != FLUID].any()
 
 
-def test_the_pass_at_the_predicted_positions_equals_its_three_kernels():
+def test_the_pass_at_the_predicted_positions_equals_its_kernels():
     # predicted_pass makes rho*, the umbrella test and div u* in one loop over the pairs; on a jittered layer on a
-    # wall, with a free surface, a solid lift and a velocity field, it must give what predicted_density,
-    # open_umbrella and velocity_divergence give: the densities and divergences to round-off (1e-12 of their
-    # scale: sums of some 20 terms, added in another order), the surface flags exactly.
+    # wall, with a free surface, a solid lift and a velocity field, its rho* and div u* must be what
+    # predicted_density and velocity_divergence give, to round-off (1e-12 of their scale: sums of some 20 terms,
+    # added in another order). Its umbrella flags (open_umbrella is this pass; the tests above check its rules)
+    # must not depend on the divergence being made beside them, and must be the layer's top row: every top
+    # particle away from the open sides, no particle two rows down there.
     from pisph.operators import velocity_divergence
     from pisph.predicted_pass import predicted_pass
 
@@ -156,9 +158,16 @@ def test_the_pass_at_the_predicted_positions_equals_its_three_kernels():
                        rtol=1e-12, atol=0.0)
     expected = velocity_divergence(nl.offsets, nl.indices, x, z, u, w, mass, np.full(x.size, RHO0), kind, H, kernel,
                                    x.size)
+    assert np.abs(expected).max() > 1.0  # the field has a divergence to compare
     assert np.allclose(div, expected, rtol=0.0, atol=1e-12 * np.abs(expected).max())
-    flags = open_umbrella(nl.offsets, nl.indices, x, z, mass, RHO0, kind, H, kernel, x.size)
-    assert flags.sum() >= 25 and np.array_equal(umbrella, flags)  # the top row is flagged, the same particles
-    off_rho, off_div, off_umbrella = predicted_pass(nl.offsets, nl.indices, x, z, u, w, mass, RHO0, kind, H, kernel,
-                                                    x.size, lift, False, False)
-    assert np.array_equal(off_rho, rho) and not off_div.any() and not off_umbrella.any()
+    alone = predicted_pass(nl.offsets, nl.indices, x, z, u, w, mass, RHO0, kind, H, kernel, x.size, lift, True,
+                           False)
+    assert np.array_equal(alone[0], rho) and not alone[1].any() and np.array_equal(alone[2], umbrella)
+    fluid = kind == FLUID
+    inner = fluid & (np.abs(x - 0.15) < 0.08)
+    row = np.rint(gz.ravel() / DX - 0.5)
+    top, deep = np.zeros(x.size, bool), np.zeros(x.size, bool)
+    top[:row.size], deep[:row.size] = row == 11, row <= 9
+    assert umbrella[top & inner].all() and not umbrella[deep & inner].any()
+    off = predicted_pass(nl.offsets, nl.indices, x, z, u, w, mass, RHO0, kind, H, kernel, x.size, lift, False, False)
+    assert np.array_equal(off[0], rho) and not off[1].any() and not off[2].any()
