@@ -28,6 +28,7 @@ def predicted_pass(offsets, indices, x, z, u, w, mass, rho0, kind, h, kernel, n_
     div = np.zeros(n_out)
     open_ = np.zeros(n_out, np.bool_)
     w0 = kernel_value(0.0, h, kernel)
+    gradients = umbrella or divergence  # the density alone (the paper's scheme) takes no kernel derivative
     for a in range(n_out):
         fluid_a = kind[a] == FLUID
         total = mass[a] * w0
@@ -46,7 +47,7 @@ def predicted_pass(offsets, indices, x, z, u, w, mass, rho0, kind, h, kernel, n_
                 total += mass[b] * kernel_value(math.sqrt(rx * rx + lifted * lifted), h, kernel)
             else:
                 total += mass[b] * kernel_value(r, h, kernel)
-            if not fluid_a or r == 0.0:
+            if not (fluid_a and gradients) or r == 0.0:
                 continue
             dw = kernel_derivative(r, h, kernel) * mass[b] / (rho0 * r)  # V_b W'(r) / r
             if divergence and fluid_b:
