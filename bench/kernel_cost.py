@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import argparse
 import collections
-import importlib
-import pkgutil
 import json
 import sys
 import time
 from pathlib import Path
 
+from compiled import wrap_compiled
 from machine import stamp
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,31 +25,19 @@ sys.path.insert(0, str(ROOT))
 
 
 
-def _wrap_compiled(totals: collections.Counter, calls: collections.Counter) -> None:
-    """Replace every numba dispatcher that any pisph module reaches by name with a timed call (after the loops are
-    compiled: a loop compiled later would find a Python function where it calls another loop)."""
-    import numba
-    import pisph
-    wrapped = {}
+def _timer(totals: collections.Counter, calls: collections.Counter):
+    """A wrapper factory for `compiled.wrap_compiled`: each call of a loop timed into totals and counted in calls."""
+    def make(function):
+        name = function.__name__
 
-    def timed(function):
-        if id(function) not in wrapped:
-            name = function.__name__
-
-            def call(*args, **kwargs):
-                t0 = time.perf_counter()
-                result = function(*args, **kwargs)
-                totals[name] += time.perf_counter() - t0
-                calls[name] += 1
-                return result
-            wrapped[id(function)] = call
-        return wrapped[id(function)]
-
-    names = [info.name for info in pkgutil.iter_modules(pisph.__path__) if info.name != "__main__"]
-    for module in (importlib.import_module(f"pisph.{name}") for name in names):
-        for key, value in list(vars(module).items()):
-            if isinstance(value, numba.core.registry.CPUDispatcher):
-                setattr(module, key, timed(value))
+        def call(*args, **kwargs):
+            t0 = time.perf_counter()
+            result = function(*args, **kwargs)
+            totals[name] += time.perf_counter() - t0
+            calls[name] += 1
+            return result
+        return call
+    return make
 
 
 def main() -> None:
@@ -65,7 +52,7 @@ def main() -> None:
     sim = pisph.Simulation(pisph.load_case("breakwater", t_end=args.t_start + 10.0, **breakwater_at(args.dx)))
     sim.run(t_end=args.t_start)
     totals, calls = collections.Counter(), collections.Counter()
-    _wrap_compiled(totals, calls)
+    wrap_compiled(_timer(totals, calls))
     t0 = time.perf_counter()
     for _ in range(args.steps):
         sim.step()
