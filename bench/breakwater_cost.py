@@ -13,8 +13,8 @@ key=value: scene overrides of the case (courant=0.3, ...); --out keeps the run's
    particle-step, the stage split (`pisph.profiling.STAGES`, summed over the run on rank 0; "other" is what
    the stage timers do not see: output, diagnostics, Python between the stages), and PETSc's event summary
    lines for the solve (KSPSolve, PCSetUp, PCApply, MatMult, the matrix creation).
-3. The host's speed just before and just after the run (`machine.probe`): compare two runs' wall times only
-   where their probes agree.
+3. The host's speed just before and just after the run (`machine.probe`, one core and both at once): compare two
+   runs' wall times only where their probes agree.
 
 Prints a table and writes JSON. A benchmark, not a test: it never fails on a time.
 """
@@ -116,7 +116,8 @@ def main() -> None:
         print(f"{name:16s} {event['count']:8.0f} {event['max_time_s']:9.3f}")
     print(f"first run to t = {args.cold_t_end} s: {cold:.1f} s (empty numba cache), second: {warm:.1f} s; "
           f"compilation {cold - warm:.1f} s")
-    print(f"host (bench/machine.py probe) before / after: {host_before['pair_ns']} / {host_after['pair_ns']} ns a pair, "
+    print(f"host (bench/machine.py probe) before / after: {host_before['pair_ns']} / {host_after['pair_ns']} ns a pair "
+          f"(two cores at once: {host_before['pair_ns_two']} / {host_after['pair_ns_two']}), "
           f"{host_before['copy_gb_s']} / {host_after['copy_gb_s']} GB/s")
     Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {args.json}")
