@@ -108,7 +108,9 @@ def test_breakwater_at_dx_001_on_two_ranks(tmp_path):
     assert summary["failure"] is None and summary["time"] == pytest.approx(8.0)
     assert summary["n_particles"] == info["n_particles"]  # no particle lost
     gauges = read_table(tmp_path / "gauges.csv")
-    # the crest at WG1 within 5 % of A (d/10 loses about 3 % over the 2.2 m from the piston)
+    # the crest at WG1 within 5 % of A. Measured (2 ranks, 2026-12-21): 0.04953 m, 1.038 A; at d/10 the piston's wave
+    # comes out about 3 % higher than at the case's d/20 (crest envelope 1.034 A against 1.016 A 0.2 m from the
+    # piston; docs/validation.md#breakwater), so the margin to the bound is 1.2 %
     assert gauges["WG1"].max() == pytest.approx(A, rel=0.05)
     assert gauges["WG2"].max() < gauges["WG1"].max()
     # volume to 0.5 % (what the absorbing wall lets out is counted by the tank's moving end)
