@@ -1,4 +1,5 @@
-"""The numba decorator of pisph's compiled particle loops: numba's `njit` with the floating-point licences below.
+"""The numba decorator of pisph's compiled particle loops: numba's `njit` with the floating-point licences below, and
+the cache those loops are compiled into.
 
 - `arcp`: a / b may be computed as a * (1 / b), so r / h in the kernels is one multiplication by a hoisted 1 / h;
 - `contract`: a * b + c may be one fused multiply-add;
@@ -7,12 +8,54 @@
 Each changes a result by round-off only. Not `nnan` / `ninf` (a blow-up's NaN must reach the state check,
 `Simulation._check_state`), not `reassoc` (sums keep their order), not `afn` (no approximate sqrt). What the
 licences save is in docs/validation.md#breakwater.
+
+The cache (`cache_directory`): numba checks a cached loop against its own source file only, so a loop that inlines
+a kernel or reads a constant from another module kept the old one, compiled, after that module changed (found
+in session 28: `shifting.shift_particles` still ran the kernels as they were before `kernels.py` lost its branch on
+q, 1e-16 apart, and the breakwater took 2588 steps from the old cache against 2605 from a fresh one). The cache is
+therefore kept per version of the whole package: a change to any of its modules compiles every loop afresh
+(tests/test_kernels.py::test_the_cache_follows_every_module_of_the_package).
 """
 from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
 
 import numba
 
 FASTMATH = frozenset({"arcp", "contract", "nsz"})
+PACKAGE = Path(__file__).resolve().parent
+
+
+def source_digest(package: Path = PACKAGE) -> str:
+    """A digest of every module of the package, names and contents."""
+    digest = hashlib.sha1()
+    for path in sorted(package.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_directory(package: Path = PACKAGE) -> Path:
+    """Where this version of the package keeps its compiled loops: pisph-<digest> under NUMBA_CACHE_DIR when set,
+    else under the package's __pycache__, else (not writable) under the temporary directory."""
+    name = f"pisph-{source_digest(package)}"
+    roots = [Path(os.environ["NUMBA_CACHE_DIR"])] if os.environ.get("NUMBA_CACHE_DIR") else []
+    roots += [package / "__pycache__", Path(tempfile.gettempdir()) / "pisph-numba"]
+    for root in roots:
+        try:
+            (root / name).mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(root / name, os.W_OK):
+            return root / name
+    return roots[-1] / name
+
+
+# before any loop is decorated: numba reads the directory when a cached function is made
+numba.config.CACHE_DIR = str(cache_directory())
 
 
 def njit(*args, **options):

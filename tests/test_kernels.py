@@ -1,5 +1,6 @@
 """Kernel normalisation, moments and derivative (METHOD section 3, Eq. 21)."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -77,3 +78,51 @@ def test_cubic_spline_equals_the_papers_two_pieces_and_vanishes_beyond_the_suppo
                                                                           abs=1e-14 * sigma / h)
     for kernel in KERNELS:
         assert kernel_value(2.5 * h, h, kernel) == 0.0 and kernel_derivative(2.5 * h, h, kernel) == 0.0
+
+
+_DENSITY_OF_TWO = """
+import numpy as np
+from pisph import operators, jit
+from pisph.kernels import CUBIC_SPLINE
+from pisph.neighbours import build_neighbour_list
+x, z = np.array([0.0, 0.005]), np.zeros(2)
+nl = build_neighbour_list(x, z, 0.013)
+rho = operators.predicted_density(nl.offsets, nl.indices, x, z, np.full(2, 0.025), np.zeros(2, np.int8), 0.0065,
+                                  CUBIC_SPLINE, 2, 0.0)
+print(rho[0], jit.cache_directory())
+"""
+
+
+def test_the_cache_follows_every_module_of_the_package(tmp_path):
+    # numba checks a cached loop against its own file only: `operators.predicted_density` inlines
+    # `kernels.kernel_value`, so a change to kernels.py alone must still reach it. A copy of the package, run twice
+    # in fresh processes (the first compiles into the copy's cache), with the cubic spline's constant doubled in
+    # between: the density of the second run is twice the first's (to round-off) and the cache is another one.
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import pisph
+    copy = tmp_path / "pisph"
+    shutil.copytree(Path(pisph.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_CACHE_DIR"}
+    env["PYTHONPATH"] = str(tmp_path)
+
+    def density():
+        out = subprocess.run([sys.executable, "-c", _DENSITY_OF_TWO], env=env, cwd=tmp_path, capture_output=True,
+                             text=True, timeout=600)
+        assert out.returncode == 0, out.stderr
+        value, cache = out.stdout.split()
+        assert Path(cache).is_relative_to(copy)  # the copy, not this checkout
+        return float(value), cache
+
+    before, cache_before = density()
+    assert density() == (before, cache_before)  # a second run of the same package: the same cache, the same value
+    kernels = copy / "kernels.py"
+    text = kernels.read_text()
+    assert text.count("sigma = 10.0 / (7.0 * math.pi * h * h)\n") == 1
+    kernels.write_text(text.replace("sigma = 10.0 / (7.0 * math.pi * h * h)\n", "sigma = 20.0 / (7.0 * math.pi * h * h)\n"))
+    after, cache_after = density()
+    assert cache_after != cache_before
+    assert after == pytest.approx(2.0 * before, rel=1e-12)
