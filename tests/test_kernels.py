@@ -120,9 +120,9 @@ def test_the_cache_follows_every_module_of_the_package(tmp_path):
     before, cache_before = density()
     assert density() == (before, cache_before)  # a second run of the same package: the same cache, the same value
     kernels = copy / "kernels.py"
-    text = kernels.read_text()
-    assert text.count("sigma = 10.0 / (7.0 * math.pi * h * h)\n") == 1
-    kernels.write_text(text.replace("sigma = 10.0 / (7.0 * math.pi * h * h)\n", "sigma = 20.0 / (7.0 * math.pi * h * h)\n"))
+    text, cubic = kernels.read_text(), "sigma = 10.0 / (7.0 * math.pi * h * h)\n"
+    assert text.count(cubic) == 1
+    kernels.write_text(text.replace(cubic, cubic.replace("10.0", "20.0")))
     after, cache_after = density()
     assert cache_after != cache_before
     assert after == pytest.approx(2.0 * before, rel=1e-12)
