@@ -10,10 +10,9 @@ Each changes a result by round-off only. Not `nnan` / `ninf` (a blow-up's NaN mu
 licences save is in docs/validation.md#breakwater.
 
 The cache (`cache_directory`): numba checks a cached loop against its own source file only, so a loop that inlines
-a kernel or reads a constant from another module kept the old one, compiled, after that module changed (found
-in session 28: `shifting.shift_particles` still ran the kernels as they were before `kernels.py` lost its branch on
-q, 1e-16 apart, and the breakwater took 2588 steps from the old cache against 2605 from a fresh one). The cache is
-therefore kept per version of the whole package: a change to any of its modules compiles every loop afresh
+a kernel or reads a constant from another module would keep the old one, compiled, after that module changed
+(docs/validation.md, "The cost of a step"). The cache is therefore kept per version of the whole package: a change
+to any of its modules compiles every loop afresh
 (tests/test_kernels.py::test_the_cache_follows_every_module_of_the_package).
 """
 from __future__ import annotations
