@@ -53,11 +53,23 @@ def cache_directory(package: Path = PACKAGE) -> Path:
     return roots[-1] / name
 
 
-# before any loop is decorated: numba reads the directory when a cached function is made
-numba.config.CACHE_DIR = str(cache_directory())
+CACHE_DIRECTORY = cache_directory()
 
 
 def njit(*args, **options):
-    """`numba.njit` with `fastmath=FASTMATH` unless the call sets it."""
+    """`numba.njit` with `fastmath=FASTMATH` unless the call sets it; with cache=True the loop is cached in
+    `CACHE_DIRECTORY` (numba's own setting, for code outside pisph, is left as it was)."""
     options.setdefault("fastmath", set(FASTMATH))
-    return numba.njit(*args, **options)
+    if not options.pop("cache", False):
+        return numba.njit(*args, **options)
+
+    def cached(function):
+        dispatcher = numba.njit(function, **options)
+        saved = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = str(CACHE_DIRECTORY)  # read when the function's cache is made
+        try:
+            dispatcher.enable_caching()
+        finally:
+            numba.config.CACHE_DIR = saved
+        return dispatcher
+    return cached(args[0]) if args else cached
