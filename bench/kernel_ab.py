@@ -50,6 +50,11 @@ def _uncached(dispatcher):
     return dispatcher
 
 
+def _copied(args: tuple) -> tuple:
+    """`args` with every array copied (a loop may write into its arguments)."""
+    return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
+
+
 def capture(kernel: str, dx: float, t_start: float) -> tuple:
     """The arguments of the last call of `kernel` in the breakwater's step from t_start (this checkout)."""
     sys.path.insert(0, str(ROOT))
@@ -62,7 +67,7 @@ def capture(kernel: str, dx: float, t_start: float) -> tuple:
     def make(function):
         def call(*args, **kwargs):
             if function.__name__ == kernel:
-                kept["args"] = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
+                kept["args"] = _copied(args)
             return function(*args, **kwargs)
         return call
     wrap_compiled(make)
@@ -105,13 +110,11 @@ def _verdict(d: dict) -> str:
 
 def alternate(base, head, args: tuple, calls: int) -> tuple[np.ndarray, np.ndarray, object, object]:
     """Seconds of each call of base and head, called in turn (ABBA), and each one's last result."""
-    def fresh():
-        return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
-    results = [base(*fresh()), head(*fresh())]  # compiled (or read from the cache) before any timing
+    results = [base(*_copied(args)), head(*_copied(args))]  # compiled before any timing
     times = ([], [])
     for i in range(calls):
         for which in ((0, 1) if i % 2 == 0 else (1, 0)):
-            copy = fresh()
+            copy = _copied(args)
             t0 = time.perf_counter()
             results[which] = (base, head)[which](*copy)
             times[which].append(time.perf_counter() - t0)

@@ -33,8 +33,8 @@ def _lattice():
 
 
 def _pair_times(start: float | None, seconds: float, repeats: int) -> list[float]:
-    """Seconds of each call of pisph's summation density (`operators.predicted_density`) over `_lattice`: `repeats`
-    calls, or as many as `seconds` holds from the wall-clock time `start` on (waited for)."""
+    """Seconds a pair of each call of pisph's summation density (`operators.predicted_density`) over `_lattice`:
+    `repeats` calls, or as many as `seconds` holds from the wall-clock time `start` on (waited for)."""
     from pisph import operators
     from pisph.kernels import CUBIC_SPLINE
     x, z, nl, h = _lattice()
@@ -50,12 +50,8 @@ def _pair_times(start: float | None, seconds: float, repeats: int) -> list[float
     while len(times) < repeats or (start is not None and time.time() < end):
         t0 = time.perf_counter()
         call()
-        times.append(time.perf_counter() - t0)
+        times.append((time.perf_counter() - t0) / nl.indices.size)
     return times
-
-
-def pair_count() -> int:
-    return int(_lattice()[2].indices.size)
 
 
 def probe(repeats: int = 7) -> dict[str, float]:
@@ -63,7 +59,6 @@ def probe(repeats: int = 7) -> dict[str, float]:
     lattice of 20 000 particles, the best of `repeats` calls; `pair_ns_two`, the same loop's median on two cores at
     once (this process and a second one, for a second), one value a core: a run on two ranks goes at the pace of
     the slower; `copy_gb_s`, GB/s of a 64 MB numpy copy (read and write counted)."""
-    pairs = pair_count()
     best = min(_pair_times(None, 0.0, repeats))
     start = time.time() + 3.0  # the second process's imports and cache reads done by then
     code = (f"import sys; sys.path[:0] = {[str(Path(__file__).parent), str(Path(__file__).parent.parent)]!r}; "
@@ -78,6 +73,5 @@ def probe(repeats: int = 7) -> dict[str, float]:
         t0 = time.perf_counter()
         np.copyto(target, source)
         copy = min(copy, time.perf_counter() - t0)
-    return {"pair_ns": round(1e9 * best / pairs, 3),
-            "pair_ns_two": [round(1e9 * mine / pairs, 3), round(1e9 * theirs / pairs, 3)],
+    return {"pair_ns": round(1e9 * best, 3), "pair_ns_two": [round(1e9 * mine, 3), round(1e9 * theirs, 3)],
             "copy_gb_s": round(2 * source.nbytes / copy / 1e9, 2)}
