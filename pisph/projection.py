@@ -276,7 +276,7 @@ class Projection:
         by a discretisation error where c jumps: in still water beside a porous block it made
         (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
         K_p = 1e-10 m^2."""
-        return self._factor[:n] * divergence / dt
+        return self._factor[:n] * self.divergence_free_source(rho_star, divergence, dt, n)
 
     def coefficient_jump_source(self, p, nl, x, z, u_star, w_star, volume, coefficient, dt, n):
         """rho0 J(u*)/dt (`ppe_assembly.coefficient_jump_flux`), u* before the drag, at the matrix's positions."""
