@@ -106,14 +106,6 @@ def umbrella_open(a, offsets, indices, x, z, h, gx, gz, mxx, mxz, mzz, by_a_soli
 
 
 @njit(cache=True)
-def _root(parent, a):
-    while parent[a] != a:
-        parent[a] = parent[parent[a]]  # path halving
-        a = parent[a]
-    return a
-
-
-@njit(cache=True)
 def unanchored_clusters(offsets, indices, x, z, kind, surface, radius, n_owned):
     """Owned fluid particles whose cluster holds neither a surface particle nor a halo particle.
 
@@ -121,31 +113,39 @@ def unanchored_clusters(offsets, indices, x, z, kind, surface, radius, n_owned):
     A PPE block of such a cluster sees only walls, whose pressure follows the fluid's (Neumann all
     round): it is singular up to the small gravity and impact terms, and its pressure can take any
     size (a 4-particle droplet in the 40-across dam break got 5e18 Pa; docs/validation.md). Such droplets
-    are spray: P = 0. Clusters that
-    reach the halo are assumed anchored (the rest of them lies on another rank)."""
+    are spray: P = 0. Clusters that reach the halo are assumed anchored (the rest of them lies on another rank).
+
+    A breadth-first search from the anchors (fluid surface particles, fluid halo particles) over the links to owned
+    fluid particles: each reached particle's pairs are read once (the list is symmetric and holds the halo's
+    pairs too), and what is not reached is spray."""
     n = x.shape[0]
-    parent = np.arange(n)
-    for a in range(n_owned):
-        if kind[a] != FLUID:
-            continue
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            if kind[b] != FLUID or b < a:  # each owned pair once (b < a was linked from b)
-                continue
-            if (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 >= radius * radius:
-                continue
-            ra = _root(parent, a)
-            rb = _root(parent, b)
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)  # the smaller index roots: trees stay shallow in lattice order
-    anchored = np.zeros(n, np.bool_)
+    reached = np.zeros(n, np.bool_)
+    queue = np.empty(n, np.int64)
+    tail = 0
     for a in range(n):
         if kind[a] == FLUID and (surface[a] or a >= n_owned):
-            anchored[_root(parent, a)] = True
+            reached[a] = True
+            queue[tail] = a
+            tail += 1
+    r2 = radius * radius
+    head = 0
+    while head < tail:
+        a = queue[head]
+        head += 1
+        xa = x[a]
+        za = z[a]
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if b >= n_owned or reached[b] or kind[b] != FLUID:
+                continue
+            if (xa - x[b]) ** 2 + (za - z[b]) ** 2 >= r2:
+                continue
+            reached[b] = True
+            queue[tail] = b
+            tail += 1
     out = np.zeros(n_owned, np.bool_)
     for a in range(n_owned):
-        if kind[a] == FLUID and not anchored[_root(parent, a)]:
-            out[a] = True
+        out[a] = kind[a] == FLUID and not reached[a]
     return out
 
 

@@ -40,6 +40,39 @@ def test_only_droplets_without_surface_or_halo_are_spray():
     assert not spray[29:].any()  # walls are never flagged
 
 
+def _clusters_by_union(x, z, kind, surface, radius, n_owned):
+    """The definition, pair by pair in Python: owned fluid particles linked (within `radius`) to each other and to
+    halo fluid particles; a cluster with a surface particle or a halo particle is anchored."""
+    parent = list(range(len(x)))
+
+    def root(a):
+        while parent[a] != a:
+            a = parent[a]
+        return a
+    for a in range(n_owned):
+        for b in range(len(x)):
+            if b != a and kind[a] == FLUID and kind[b] == FLUID and (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2 < radius ** 2:
+                parent[root(a)] = root(b)
+    anchored = {root(a) for a in range(len(x)) if kind[a] == FLUID and (surface[a] or a >= n_owned)}
+    return np.array([kind[a] == FLUID and root(a) not in anchored for a in range(n_owned)])
+
+
+def test_spray_is_what_no_anchor_reaches_in_a_scatter_of_droplets():
+    # 400 particles scattered so sparsely that they form many small clusters (41 of the 340 owned are spray; 38
+    # differ if the halo anchors nothing, 17 if the surface does not), a tenth walls, a tenth surface, the last 60
+    # a halo: the search must agree with the definition on every particle
+    rng = np.random.default_rng(7)
+    x, z = rng.uniform(0.0, 0.5, 400), rng.uniform(0.0, 0.5, 400)
+    kind = np.where(rng.uniform(size=400) < 0.1, WALL, FLUID).astype(np.int8)
+    surface = rng.uniform(size=400) < 0.1
+    radius, n_owned = 0.026, 340
+    nl = build_neighbour_list(x, z, radius)
+    spray = unanchored_clusters(nl.offsets, nl.indices, x, z, kind, surface, radius, n_owned)
+    expected = _clusters_by_union(x, z, kind, surface, radius, n_owned)
+    assert 20 < expected.sum() < n_owned - 20  # both kinds present in numbers
+    assert np.array_equal(spray, expected)
+
+
 def _layer(sx, sz, skin=None, jitter=0.0, seed=1, rows=12):
     """A lattice of fluid 30 across and `rows` deep, strained by sx horizontally and sz vertically, on three
     rows of wall. skin = (spacing, gap): the top row replaced by particles `spacing` dx apart, `gap` dx over
