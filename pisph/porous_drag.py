@@ -14,9 +14,12 @@ rho0 g z / (1 + dt a)): tests/test_porous.py sees that. Any K_p is stable: the f
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .geometry import regions_containing
+from .jit import njit
 from .particles import FLUID, Particles
 from .scene import Scene
 
@@ -39,6 +42,15 @@ class PorousDrag:
 
     def implicit_factor(self, p: Particles, dt: float) -> np.ndarray:
         """1 / (1 + dt a) per particle (1 in clear water and for solids), a from p.zone and |u_n|."""
-        speed = np.hypot(p.u, p.w)
-        drag = self.linear[p.zone] + self.quadratic[p.zone] * speed
-        return 1.0 / (1.0 + dt * drag)
+        return _implicit_factor(p.zone, p.u, p.w, self.linear, self.quadratic, dt)
+
+
+@njit(cache=True, fastmath=False)
+def _implicit_factor(zone, u, w, linear, quadratic, dt):
+    """1 / (1 + dt (linear[z] + quadratic[z] |u|)), z the particle's zone (-1, clear water: the last entry)."""
+    factor = np.empty(zone.shape[0])
+    clear = linear.shape[0] - 1
+    for a in range(zone.shape[0]):
+        z = zone[a] if zone[a] >= 0 else clear
+        factor[a] = 1.0 / (1.0 + dt * (linear[z] + quadratic[z] * math.hypot(u[a], w[a])))
+    return factor

@@ -32,6 +32,7 @@ import logging
 import numpy as np
 
 from . import operators
+from .fluid_updates import fluid_update, fluid_update_in_place, largest_excess, particle_skins
 from .free_surface import detect_free_surface, unanchored_clusters, unsupported
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, block_spread, build_neighbour_list, within
@@ -47,6 +48,7 @@ from .scene import Scene
 from .wall_pressure import extrapolate_wall_pressure, wall_velocity, wall_weights
 
 log = logging.getLogger(__name__)
+_ZERO = np.zeros(1)  # the offset of an update that has none (`fluid_updates.fluid_update`)
 
 
 class Projection:
@@ -103,10 +105,9 @@ class Projection:
         g = self.scene.physics.gravity
         radius = self.list_radius(max_speed, dt)
         beta = self.scheme.noise_damping if self.scheme.operator_positions == "filtered" else 0.0
-        speed = np.sqrt(p.u * p.u + p.w * p.w)
-        spread = block_spread(p.x, p.z, radius, p.u, p.w) if beta > 0.0 else 0.0
-        own = 1.1 * (speed + 2.0 * g * dt + beta * (spread + g * dt)) * dt + g * dt * dt + 0.01 * self.scene.dx
-        return np.minimum(own, 0.5 * (radius - self.support))
+        spread = block_spread(p.x, p.z, radius, p.u, p.w) if beta > 0.0 else _ZERO
+        return particle_skins(p.u, p.w, spread, beta, 2.0 * g * dt, g * dt, g * dt * dt, 0.01 * self.scene.dx, dt,
+                              0.5 * (radius - self.support))
 
     # -- the step ---------------------------------------------------------------------
     def advance(self, p: Particles, n: int, dt: float, max_speed: float, time: float) -> NeighbourList:
@@ -190,8 +191,8 @@ class Projection:
                                                     self.kernel, n)
             ax += physics.body_force
         ax, az = self._local(len(p), ax, az)
-        fluid = p.kind == FLUID
-        return np.where(fluid, p.u + ax * dt, p.u), np.where(fluid, p.w + (az - physics.gravity) * dt, p.w)
+        return (fluid_update(p.kind, p.u, dt, ax, _ZERO, p.u),
+                fluid_update(p.kind, p.w, dt, az, np.array([physics.gravity]), p.w))
 
     def filter_noise(self, p: Particles, nl: NeighbourList, u_star, w_star, n: int):
         """u* -= eps (u* - <u*>) for the fluid (eps = noise_filter), <u*> the local linear fit of u* at r_n over
@@ -207,9 +208,9 @@ class Projection:
             mean_u, mean_w = operators.linear_fit_velocity(nl.offsets, nl.indices, p.x, p.z, u_star, w_star, p.kind,
                                                            p.zone, self.h, self.kernel, n)
         mean_u, mean_w = self._local(len(p), mean_u, mean_w)
-        eps, fluid = self.scheme.noise_filter, p.kind == FLUID
-        return (np.where(fluid, u_star - eps * (u_star - mean_u), u_star),
-                np.where(fluid, w_star - eps * (w_star - mean_w), w_star))
+        eps = self.scheme.noise_filter
+        return (fluid_update(p.kind, u_star, -eps, u_star, mean_u, u_star),
+                fluid_update(p.kind, w_star, -eps, w_star, mean_w, w_star))
 
     def porous_drag(self, p: Particles, dt: float, u_star, w_star, coefficient):
         """In a porous zone: u* -> u*/(1 + dt a) and c -> c/(1 + dt a), a the Darcy-Forchheimer drag at |u_n|
@@ -299,14 +300,13 @@ class Projection:
         """r_n + beta (u* - <u*>) dt, <u*> the Shepard (1968) kernel average of u*: the smooth (wave) part of
         the motion is taken at r_n, the particle-scale rest beta times as implicitly as the paper does
         (beta = noise_damping; tests/test_wave_damping.py). Solid particles stay at r_n."""
-        fluid = p.kind == FLUID
         with self.timers.stage("operators"):
             mean_u, mean_w = operators.shepard_velocity(nl.offsets, nl.indices, anchor[0], anchor[1], u_star, w_star,
                                                         p.kind, self.h, self.kernel, n)
         mean_u, mean_w = self._local(len(p), mean_u, mean_w)
         beta_dt = self.scheme.noise_damping * dt
-        return (np.where(fluid, anchor[0] + beta_dt * (u_star - mean_u), anchor[0]),
-                np.where(fluid, anchor[1] + beta_dt * (w_star - mean_w), anchor[1]))
+        return (fluid_update(p.kind, anchor[0], beta_dt, u_star, mean_u, anchor[0]),
+                fluid_update(p.kind, anchor[1], beta_dt, w_star, mean_w, anchor[1]))
 
     # -- the wall condition --------------------------------------------------------------
     def wall_condition(self, p, nl, x, z, surface, film, dt):
@@ -340,8 +340,8 @@ class Projection:
         """u_{n+1} = u* - c grad(P) dt for the owned fluid (Eq. 11-12), the corrected gradient."""
         gx, gz = operators.pressure_gradient_corrected(nl.offsets, nl.indices, x, z, pressure, volume, coefficient,
                                                        p.kind, self.h, self.kernel, n, self.scheme.gradient_floor)
-        fluid = p.kind[:n] == FLUID
-        return np.where(fluid, u_star[:n] - gx * dt, p.u[:n]), np.where(fluid, w_star[:n] - gz * dt, p.w[:n])
+        return (fluid_update(p.kind, u_star[:n], -dt, gx, _ZERO, p.u[:n]),
+                fluid_update(p.kind, w_star[:n], -dt, gz, _ZERO, p.w[:n]))
 
     def move(self, p: Particles, n: int, u_new: np.ndarray, w_new: np.ndarray, dt: float) -> None:
         """Positions (Eq. 13, or the projected r_n + u_{n+1} dt = r* - c grad(P) dt^2, where the PPE put
@@ -350,9 +350,8 @@ class Projection:
             step_u, step_w = 0.5 * (u_new + p.u[:n]), 0.5 * (w_new + p.w[:n])
         else:
             step_u, step_w = u_new, w_new
-        fluid = p.kind[:n] == FLUID
-        p.x[:n] = np.where(fluid, p.x[:n] + step_u * dt, p.x[:n])
-        p.z[:n] = np.where(fluid, p.z[:n] + step_w * dt, p.z[:n])
+        fluid_update_in_place(p.kind, p.x, dt, step_u, n)
+        fluid_update_in_place(p.kind, p.z, dt, step_w, n)
         p.u[:n], p.w[:n] = u_new, w_new
 
     def move_bodies(self, p: Particles, n: int, time: float, dt: float) -> None:
@@ -393,9 +392,8 @@ class Projection:
                                       self.kernel)
             gx, gz = operators.pressure_gradient_corrected(nl.offsets, nl.indices, p.x, p.z, q, volume, coefficient,
                                                            p.kind, self.h, self.kernel, n, self.scheme.gradient_floor)
-            fluid = p.kind[:n] == FLUID
-            p.x[:n] = np.where(fluid, p.x[:n] - gx * dt * dt, p.x[:n])
-            p.z[:n] = np.where(fluid, p.z[:n] - gz * dt * dt, p.z[:n])
+            fluid_update_in_place(p.kind, p.x, -dt, gx * dt, n)
+            fluid_update_in_place(p.kind, p.z, -dt, gz * dt, n)
         self._exchange_positions(p)
 
     # -- the PPE -------------------------------------------------------------------------
@@ -479,13 +477,14 @@ class Projection:
         them; a list built at (x, z) would not cover later positions counted from `anchor`. A list with
         per-particle skins holds if no particle moved more than its skin less half the margin; a new one takes
         the fastest particle's reach for all."""
-        moved = np.sqrt((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2)
         if nl.skin is None:
+            moved = np.sqrt((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2)
             excess = (2.0 * float(moved.max()) + margin - (nl.radius - self.support)) if x.size else -1.0
         else:
-            excess = float(np.max(moved + 0.5 * margin - nl.skin)) if x.size else -1.0
+            excess = largest_excess(x, z, anchor[0], anchor[1], 0.5 * margin, nl.skin)
         if self.decomposition.max(excess) <= 0.0:
             return nl
+        moved = np.sqrt((x - anchor[0]) ** 2 + (z - anchor[1]) ** 2)
         moved = self.decomposition.max(float(moved.max()) if x.size else 0.0)
         self.rebuilds += 1
         log.debug("particles moved %.3g, beyond the skin; rebuilding the neighbour list", moved)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SceneError
+from .jit import njit
 
 
 @dataclass(frozen=True)
@@ -60,15 +61,26 @@ class Region:
 
     def contains(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Which points lie inside (even-odd rule; points exactly on an edge may fall either way)."""
-        v = self.vertices
         x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
-        inside = np.zeros(x.shape, bool)
-        for (x0, z0), (x1, z1) in zip(v, np.roll(v, -1, axis=0)):
-            crosses = (z0 > z) != (z1 > z)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                at = x0 + (z - z0) * (x1 - x0) / (z1 - z0)
-            inside ^= crosses & (x < at)
-        return inside
+        v = self.vertices
+        inside = _even_odd(np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), x.ravel(), z.ravel())
+        return inside.reshape(x.shape)
+
+
+@njit(cache=True, fastmath=False)
+def _even_odd(vx, vz, x, z):
+    """For each point, whether a ray to +x crosses the polygon (vx, vz) an odd number of times; an edge counts
+    where it spans the point's z and meets that z right of the point."""
+    inside = np.zeros(x.shape[0], np.bool_)
+    k = vx.shape[0]
+    for a in range(x.shape[0]):
+        odd = False
+        for e in range(k):
+            x0, z0, x1, z1 = vx[e], vz[e], vx[(e + 1) % k], vz[(e + 1) % k]
+            if (z0 > z[a]) != (z1 > z[a]) and x[a] < x0 + (z[a] - z0) * (x1 - x0) / (z1 - z0):
+                odd = not odd
+        inside[a] = odd
+    return inside
 
 
 def _signed_area(corners: np.ndarray) -> float:

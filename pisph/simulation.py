@@ -18,7 +18,7 @@ import numpy as np
 from .bodies import moving_bodies
 from .damping import DampingZone
 from .decomposition import Decomposition
-from .diagnostics import fluid_diagnostics
+from .diagnostics import fluid_diagnostics, state_scan
 from .errors import SceneError, SimulationError
 from .geometry import build_particles
 from .instruments import InstrumentSet
@@ -327,24 +327,20 @@ class Simulation:
     def _check_state(self) -> None:
         """A blow-up or a particle out of the tank ends the run, on every rank, with one message."""
         p = self.particles
-        fluid = np.flatnonzero(p.kind[:self.n_owned] == FLUID)
-        x, z = p.x[fluid], p.z[fluid]
         z0, z1 = self._heights_allowed
         x0, x1 = self._end_walls()  # a piston face or an end wall where it has moved to
         x0, x1 = x0 - 0.5 * self.scene.dx, x1 + 0.5 * self.scene.dx  # past the walls' first particles
-        out = ~(np.isfinite(x) & np.isfinite(z) & (x > x0) & (x < x1) & (z > z0) & (z < z1))
-        speed = np.sqrt(p.u[fluid] ** 2 + p.w[fluid] ** 2)
+        fastest, speed, too_fast, first_out, outside = state_scan(p.kind, p.x, p.z, p.u, p.w, self.n_owned, x0, x1,
+                                                                  z0, z1, self._speed_limit)
         message = None
-        if speed.size and not speed.max() <= self._speed_limit:
-            k = int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))
-            message = (f"blow-up at t={self.time:.6g} s: particle {int(p.gid[fluid[k]])} moves at {speed[k]:.3g} m/s, "
+        if too_fast:
+            message = (f"blow-up at t={self.time:.6g} s: particle {int(p.gid[fastest])} moves at {speed:.3g} m/s, "
                        f"more than 10 sqrt(2 g H_tank) = {self._speed_limit:.3g} m/s; try a smaller courant "
                        f"(now {self.scene.courant}) or dx")
-        elif out.any():
-            k = int(np.flatnonzero(out)[0])
-            message = (f"particle {int(p.gid[fluid[k]])} left the tank at t={self.time:.6g} s "
-                       f"(x={x[k]:.4g}, z={z[k]:.4g}; {int(out.sum())} particles out): the run is unstable, "
-                       f"try a smaller courant (now {self.scene.courant}) or dx")
+        elif outside:
+            message = (f"particle {int(p.gid[first_out])} left the tank at t={self.time:.6g} s "
+                       f"(x={p.x[first_out]:.4g}, z={p.z[first_out]:.4g}; {outside} particles out): the run is "
+                       f"unstable, try a smaller courant (now {self.scene.courant}) or dx")
         message = self.decomposition.agree_on_failure(message)
         if message is not None:
             raise SimulationError(message)
