@@ -26,6 +26,7 @@ import numpy as np
 from .errors import SimulationError
 from .instruments import water_depth
 from .interpolation import COLUMN_H_FACTOR
+from .jit import njit
 from .particles import ABSORBER, FLUID, PADDLE, Particles
 
 
@@ -69,18 +70,40 @@ class Piston:
         columns curl at the foot. Every solid particle below the piston's lowest particle and behind its
         face takes the piston's velocity, normal +x and impact weight 1 (tests/test_wave_maker.py).
         Arrays are new (the particles' own fields are not changed)."""
-        paddle = p.body == PADDLE
-        if not paddle.any():
-            return u, normal_x, normal_z, impact
-        half = 0.5 * self.dx
-        face = float(p.x[paddle].max()) + half
-        foot = float(p.z[paddle].min()) - half
-        under = (p.kind != FLUID) & ~paddle & (p.x < face) & (p.z < foot)
-        if not under.any():
-            return u, normal_x, normal_z, impact
-        piston_u = float(p.u[paddle][0])
-        return (np.where(under, piston_u, u), np.where(under, 1.0, normal_x), np.where(under, 0.0, normal_z),
-                np.where(under, 1.0, impact))
+        return _under_the_piston(p.body, p.kind, p.x, p.z, p.u, 0.5 * self.dx, u, normal_x, normal_z, impact)
+
+
+@njit(cache=True)
+def _under_the_piston(body, kind, x, z, piston_u, half, u, normal_x, normal_z, impact):
+    """(u, normal_x, normal_z, impact) with every solid particle behind the piston's face (its largest x + half)
+    and below its foot (its lowest z - half), not of the piston, given the piston's velocity (that of its first
+    particle), normal +x and impact weight 1 (`Piston.wall_condition`); the arrays as they are if there is none."""
+    face = -math.inf
+    foot = math.inf
+    first = -1
+    for a in range(body.shape[0]):
+        if body[a] == PADDLE:
+            face = max(face, x[a])
+            foot = min(foot, z[a])
+            if first < 0:
+                first = a
+    if first < 0:
+        return u, normal_x, normal_z, impact
+    face += half
+    foot -= half
+    under = np.zeros(body.shape[0], np.bool_)
+    for a in range(body.shape[0]):
+        under[a] = kind[a] != FLUID and body[a] != PADDLE and x[a] < face and z[a] < foot
+    if not under.any():
+        return u, normal_x, normal_z, impact
+    u, normal_x, normal_z, impact = u.copy(), normal_x.copy(), normal_z.copy(), impact.copy()
+    for a in range(body.shape[0]):
+        if under[a]:
+            u[a] = piston_u[first]
+            normal_x[a] = 1.0
+            normal_z[a] = 0.0
+            impact[a] = 1.0
+    return u, normal_x, normal_z, impact
 
 
 class AbsorbingWall:
