@@ -39,6 +39,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
                     coefficient, dt, max_shift, n_out, normal_x, normal_z, min_eigenvalue):
     """Shifted positions and velocities (new arrays) of fluid particles a < n_out."""
     w_dx = kernel_value(dx, h, kernel)
+    volume = mass / rho  # once a particle, not once a pair
     new_x = x[:n_out].copy()
     new_z = z[:n_out].copy()
     new_u = u[:n_out].copy()
@@ -62,7 +63,7 @@ def shift_particles(offsets, indices, x, z, u, w, mass, rho, kind, free_surface,
                 continue
             if free_surface[b]:
                 near_surface = True
-            vb = mass[b] / rho[b]
+            vb = volume[b]
             gx = dw * rx / r
             gz = dw * rz / r
             tensile = 1.0 + 0.2 * (kernel_value(r, h, kernel) / w_dx) ** 4
