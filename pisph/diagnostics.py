@@ -76,6 +76,7 @@ def state_scan(kind, x, z, u, w, n, x0, x1, z0, z1, speed_limit):
     -1 if none (`Simulation._check_state`)."""
     fastest = -1
     top = -1.0
+    fastest_speed = 0.0
     too_fast = False
     first_out = -1
     outside = 0
@@ -87,6 +88,7 @@ def state_scan(kind, x, z, u, w, n, x0, x1, z0, z1, speed_limit):
         if key > top:
             fastest = a
             top = key
+            fastest_speed = speed
         if not speed <= speed_limit:
             too_fast = True
         inside = (math.isfinite(x[a]) and math.isfinite(z[a]) and x[a] > x0 and x[a] < x1 and z[a] > z0
@@ -95,5 +97,4 @@ def state_scan(kind, x, z, u, w, n, x0, x1, z0, z1, speed_limit):
             outside += 1
             if first_out < 0:
                 first_out = a
-    return fastest, (math.sqrt(u[fastest] ** 2 + w[fastest] ** 2) if fastest >= 0 else 0.0), too_fast, first_out, \
-        outside
+    return fastest, fastest_speed, too_fast, first_out, outside
