@@ -1,9 +1,10 @@
 """The step's per-particle updates between its pair loops, compiled (numba): each is one pass over the particles
 where numpy made three to six, with a temporary array each.
 
-Every update is value = start + scale (rate - offset) for the fluid and `other` elsewhere, the form of
-prediction, filter, filtered positions, correction and move (`projection.py`). Compiled without floating-point
-licences (no fused multiply-add), so each gives the very bits of the numpy expression it replaces.
+The updates of prediction, filter, filtered positions, correction and move (`projection.py`) are all
+value = start + scale (rate - offset) for the fluid and `other` elsewhere (`fluid_update`, or in place); the
+neighbour list's cover test and skins are one pass each too. Compiled without floating-point licences (no fused
+multiply-add), so each gives the very bits of the numpy expression it replaces.
 """
 from __future__ import annotations
 
