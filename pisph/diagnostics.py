@@ -30,7 +30,7 @@ def _fluid_totals(kind, mass, u, w, x, z, rho, surface, n, gravity, rho0, floor_
         speed2 = max(speed2, v2)
         if rho[a] >= 0.5 * rho0:
             front = max(front, x[a])
-        piece = min(np.searchsorted(floor_ends, x[a]), last)  # the piece that ends at or beyond x (`floor_at`)
+        piece = min(np.searchsorted(floor_ends, x[a]), last)  # `Tank.floor_table`'s rule
         depth = max(depth, floor_heights[piece] - z[a])
         x_low = min(x_low, x[a])
         x_high = max(x_high, x[a])
@@ -52,8 +52,7 @@ def fluid_diagnostics(p, n_owned: int, decomposition, gravity: float, rho0: floa
     sit dx/2 behind the line, and the run stops when a particle gets past them.
     """
     kinetic, potential, volume, count, speed2, front, depth, x_low, x_high, z_high = _fluid_totals(
-        p.kind, p.mass, p.u, p.w, p.x, p.z, p.rho, p.free_surface, n_owned, gravity, rho0,
-        np.array([piece.x_max for piece in tank.floor_pieces]), np.array([piece.z for piece in tank.floor_pieces]))
+        p.kind, p.mass, p.u, p.w, p.x, p.z, p.rho, p.free_surface, n_owned, gravity, rho0, *tank.floor_table())
     sums = decomposition.sum_each([kinetic, potential, volume, count])
     if count:
         depth = max(depth, end_walls[0] - x_low, x_high - end_walls[1])

@@ -119,12 +119,16 @@ class Tank:
         """The lowest floor height [m]."""
         return min(piece.z for piece in self.floor_pieces)
 
-    def floor_at(self, x) -> Any:
-        """Floor height at x (array or number); at a step, the piece that ends there."""
+    def floor_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ends, heights) of the floor pieces: the floor at x is heights[k], k the first piece whose end is at or
+        beyond x (the last beyond the tank)."""
         pieces = self.floor_pieces
-        ends = np.array([piece.x_max for piece in pieces])
-        heights = np.array([piece.z for piece in pieces])
-        k = np.clip(np.searchsorted(ends, np.asarray(x, dtype=float), side="left"), 0, len(pieces) - 1)
+        return np.array([piece.x_max for piece in pieces]), np.array([piece.z for piece in pieces])
+
+    def floor_at(self, x) -> Any:
+        """Floor height at x (array or number); at a step, the piece that ends there (`floor_table`)."""
+        ends, heights = self.floor_table()
+        k = np.clip(np.searchsorted(ends, np.asarray(x, dtype=float), side="left"), 0, len(ends) - 1)
         return heights[k]
 
 
