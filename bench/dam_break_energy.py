@@ -28,10 +28,12 @@ def _value(text: str):
     """A choice's value from the command line: none, a number or a string."""
     if text.lower() == "none":
         return None
-    try:
-        return float(text)
-    except ValueError:
-        return text
+    for number in (int, float):
+        try:
+            return number(text)
+        except ValueError:
+            pass
+    return text
 
 
 def _work_by_T(series, history, start: float, scale: float, groups) -> list[dict]:

@@ -92,7 +92,8 @@ class PressureSolver:
     # iteration, and a set-up costs about 17 (docs/validation.md#breakwater).
     ROW_CHANGES = 4
     # What a set-up costs in GMRES iterations (17 at dx = 0.01 m, 18 at 0.0065 m in the breakwater): a hierarchy is
-    # rebuilt once the solves since its set-up took that many iterations more than the first solves after it.
+    # rebuilt once the solves since its set-up took that many iterations more than the first solves after it (a
+    # partial solve, `solve_again(iterations=...)`, takes its fixed count and adds nothing).
     SETUP_ITERATIONS = 17
 
     def __init__(self, rtol: float, max_it: int, reuse_setup: int, comm=None) -> None:
@@ -118,8 +119,9 @@ class PressureSolver:
         self.matrix = None
         self._arrays = None  # the arrays behind self.matrix (PETSc uses them in place)
         self._vectors = None  # (b, x) of the matrix's layout, kept while the number of rows stays (`_run`)
-        self.rtol = self.ksp.getTolerances()[0]  # the scene's, or the command line's
-        self._rtol = self.rtol  # the present solve's
+        self.rtol, _, _, self.max_it = self.ksp.getTolerances()  # the scene's, or the command line's
+        self._rtol, self._max_it = self.rtol, self.max_it  # the present solve's
+        self._partial = False  # the present solve may end at _max_it iterations (`solve_again`)
         # The AMG hierarchy of one step preconditions the next ones well (particles move little): it is rebuilt
         # every `reuse_setup` solves (`solver.amg_reuse`), when the unknowns change or are renumbered, when more
         # than ROW_CHANGES rows changed between a Dirichlet row (P = 0) and a PPE row since the last rebuild (the
@@ -164,14 +166,17 @@ class PressureSolver:
         matrix_seconds = perf_counter() - t0
         return self._run(rhs, guess, fixed, follow, rtol, resized, matrix_seconds)
 
-    def solve_again(self, rhs: np.ndarray, guess: np.ndarray, rtol: float | None = None) -> tuple[np.ndarray, SolveStats]:
+    def solve_again(self, rhs: np.ndarray, guess: np.ndarray, rtol: float | None = None,
+                    iterations: int | None = None) -> tuple[np.ndarray, SolveStats]:
         """Solve the last solve's matrix again for another right-hand side (the density correction of the same step,
-        `projection.correct_density`): a follower of that solve (`solve`), with its AMG hierarchy; `rtol` as there."""
+        `projection.correct_density`): a follower of that solve (`solve`), with its AMG hierarchy; `rtol` as there;
+        `iterations`: GMRES stops after that many iterations, converged or not (a partial solve, not a failure)."""
         if self.matrix is None:
             raise RuntimeError("solve_again before any solve")
-        return self._run(rhs, guess, self._fixed, True, rtol, False, 0.0)
+        return self._run(rhs, guess, self._fixed, True, rtol, False, 0.0, iterations)
 
-    def _run(self, rhs, guess, fixed, follow, rtol, resized, matrix_seconds) -> tuple[np.ndarray, SolveStats]:
+    def _run(self, rhs, guess, fixed, follow, rtol, resized, matrix_seconds,
+             iterations=None) -> tuple[np.ndarray, SolveStats]:
         """KSP on self.matrix for `rhs` from `guess`, with the rebuild decision and the retry of `solve`."""
         # The right-hand side and solution vectors are kept from solve to solve while the rows' layout stays:
         # creating a parallel vector is a collective call, a point where one rank waits for the other.
@@ -183,6 +188,8 @@ class PressureSolver:
         x.array[:] = guess
         self._fixed = fixed
         self._rtol = self.rtol if rtol is None else rtol
+        self._max_it = self.max_it if iterations is None else iterations
+        self._partial = iterations is not None
         reason = self._rebuild_reason(resized, follow, fixed)
         rebuild = reason is not None
         if rebuild:
@@ -271,14 +278,15 @@ class PressureSolver:
 
     def _solve(self, b, x, rebuild: bool, follow: bool = False) -> tuple[float, float]:
         self.ksp.getPC().setReusePreconditioner(not rebuild)
-        self.ksp.setTolerances(rtol=self._rtol)
+        self.ksp.setTolerances(rtol=self._rtol, max_it=self._max_it)
         t0 = perf_counter()
         self.ksp.setOperators(self.matrix)
         self.ksp.setUp()
         t1 = perf_counter()
         self.ksp.solve(b, x)
         t2 = perf_counter()
-        if self.ksp.getConvergedReason() < 0:
+        reason = self.ksp.getConvergedReason()
+        if reason < 0 and not (self._partial and reason == PETSc.KSP.ConvergedReason.DIVERGED_MAX_IT):
             raise _NotConverged()
         if rebuild and not follow:
             self._since_setup = 0

@@ -365,7 +365,8 @@ class Projection:
 
     def correct_density(self, p: Particles, nl: NeighbourList, n: int, dt: float, surface, volume, coefficient):
         """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho0 - rho_{n+1})/(rho0
-        dt^2), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's correction_rtol. The density error then costs no
+        dt^2), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's correction_rtol or for correction_max_it GMRES iterations
+        (a partial solve: the next step's correction takes what it leaves). The density error then costs no
         kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
         rows are the step's PPE matrix with the wall constants 0 (`PressureSolver.solve_again`): the matrix at the
         PPE's positions, which differ from r_{n+1} by the step's particle-scale displacement: against a second assembly
@@ -384,7 +385,8 @@ class Projection:
         unknown, dirichlet = self._rows
         rhs = np.where(dirichlet, 0.0, -source[unknown])
         # from the last step's Q (p.q): the density error changes little from step to step, and GMRES starts nearer
-        solution, stats = self.solver.solve_again(rhs, p.q[unknown], rtol=self.scheme.correction_rtol)
+        solution, stats = self.solver.solve_again(rhs, p.q[unknown], rtol=self.scheme.correction_rtol,
+                                                  iterations=self.scheme.correction_max_it)
         p.q = q = self._solution(p, unknown, dirichlet, solution, stats)
         self._exchange(weight_sum)  # the halo's solids, for the gradient
         with self.timers.stage("operators"):

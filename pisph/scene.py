@@ -171,6 +171,7 @@ class Solver:
 
     ksp_rtol: float | None = None
     correction_rtol: float | None = None
+    correction_max_it: int | None = None
     ksp_max_it: int | None = None
     amg_reuse: int | None = None
     free_surface_ratio: float | None = None

@@ -40,6 +40,7 @@ POSITION_UPDATES = ("trapezoid", "projected")
 TUNING_DOC = {
     "ksp_rtol": "relative tolerance of the GMRES solve of the PPE",
     "correction_rtol": "relative tolerance of the density-correction solve (divergence-free schemes)",
+    "correction_max_it": "GMRES iterations of the density-correction solve at most; it ends there, converged or not",
     "ksp_max_it": "GMRES iteration limit",
     "amg_reuse": "PPE solves that share one BoomerAMG set-up (`pressure_solve.py`)",
     "free_surface_ratio": "rho*/rho0 below which a particle is a surface particle",
@@ -68,6 +69,7 @@ class Scheme:
     amg_reuse: int = 20
     free_surface_ratio: float = 0.95
     correction_rtol: float | None = None
+    correction_max_it: int | None = None
     density_relaxation: float | None = None
     noise_damping: float | None = None
     shifting_coefficient: float | None = None
@@ -87,6 +89,8 @@ class Scheme:
             raise SceneError(f"{where}: density_relaxation goes with ppe_source = 'density_invariant' (and only there)")
         if (self.correction_rtol is None) != (self.ppe_source != "divergence_free"):
             raise SceneError(f"{where}: correction_rtol goes with ppe_source = 'divergence_free' (and only there)")
+        if (self.correction_max_it is None) != (self.ppe_source != "divergence_free"):
+            raise SceneError(f"{where}: correction_max_it goes with ppe_source = 'divergence_free' (and only there)")
         if (self.noise_damping is None) != (self.operator_positions != "filtered"):
             raise SceneError(f"{where}: noise_damping goes with operator_positions = 'filtered' (and only there)")
         if self.operator_positions != "predicted" and self.position_update != "projected":
@@ -127,8 +131,10 @@ def _check_range(value, low: float, high: float, key: str, *, open_low: bool = F
 
 def _check_tuning(scheme: Scheme, where: str) -> None:
     _check_range(scheme.ksp_rtol, 0.0, 1.0e-2, f"{where}ksp_rtol", open_low=True)
-    if not (isinstance(scheme.ksp_max_it, int) and not isinstance(scheme.ksp_max_it, bool) and scheme.ksp_max_it >= 1):
-        raise SceneError(f"{where}ksp_max_it: must be a positive integer, got {scheme.ksp_max_it!r}")
+    for key in ("ksp_max_it", "correction_max_it"):
+        value = getattr(scheme, key)
+        if value is not None and not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise SceneError(f"{where}{key}: must be a positive integer, got {value!r}")
     if not (isinstance(scheme.amg_reuse, int) and not isinstance(scheme.amg_reuse, bool)
             and 1 <= scheme.amg_reuse <= 1000):
         raise SceneError(f"{where}amg_reuse: must be an integer in [1, 1000], got {scheme.amg_reuse!r}")
@@ -146,12 +152,15 @@ def _check_tuning(scheme: Scheme, where: str) -> None:
         _check_range(scheme.noise_filter, 0.0, 0.5, f"{where}noise_filter")
 
 
-# The density correction removes the density error of the step, and what a loose solve leaves of it the next step's
-# correction takes with the rest, so it need not be solved to the pressure's tolerance
-# (tests/test_pressure_solve.py::test_a_loose_density_correction_keeps_the_density). Not looser than 1e-5: round-off
-# then changes its iteration count, and two runs that should agree drift apart behind a wave
-# (tests/test_flume.py::test_two_equivalent_runs_agree_behind_the_wave; docs/validation.md#the-pressure-solve).
+# The density correction removes the density error of the step, and what a partial solve leaves of it the next
+# step's correction takes with the rest, so it need not be solved to the pressure's accuracy: it ends after
+# CORRECTION_MAX_IT GMRES iterations (tests/test_pressure_solve.py::test_a_loose_density_correction_keeps_the_density).
+# A fixed count, not a loose tolerance: round-off changes the count a loose tolerance stops at, and two runs that
+# should agree drift apart behind a wave (tests/test_flume.py::test_two_equivalent_runs_agree_behind_the_wave);
+# the rare correction that converges sooner stops at 1e-5, where that no longer shows
+# (docs/validation.md#the-pressure-solve).
 CORRECTION_RTOL = 1.0e-5
+CORRECTION_MAX_IT = 2
 
 GUI2015 = Scheme(
     name="gui2015",
@@ -173,6 +182,7 @@ PISPH = Scheme(
     ppe_source="divergence_free", laplacian="corrected", gradient_floor=0.4, surface_detection="density_or_umbrella",
     operator_positions="filtered", position_update="projected", noise_damping=2.0,
     shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
+    correction_max_it=CORRECTION_MAX_IT,
     # The noise filter takes the kick a step that the compact Laplacian's answer to particle-scale divergence gives,
     # which the dam break otherwise piles up past its initial energy at small steps (tests/test_dam_break.py).
     noise_filter=0.05,
@@ -188,6 +198,7 @@ IMPACT = Scheme(
     # amplifies a truncated support (floor 1.0), no shifting (tests/test_dam_break.py).
     ppe_source="divergence_free", laplacian="standard", gradient_floor=1.0, surface_detection="density",
     operator_positions="predicted", position_update="trapezoid", correction_rtol=CORRECTION_RTOL,
+    correction_max_it=CORRECTION_MAX_IT,
 )
 
 SCHEMES: dict[str, Scheme] = {s.name: s for s in (PISPH, GUI2015, IMPACT)}

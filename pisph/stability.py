@@ -158,4 +158,5 @@ def _tight(scheme) -> dict:
     tight = {"ksp_rtol": 1e-12}
     if scheme.correction_rtol is not None:
         tight["correction_rtol"] = 1e-12
+        tight["correction_max_it"] = scheme.ksp_max_it
     return tight

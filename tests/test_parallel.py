@@ -43,7 +43,8 @@ def test_two_ranks_equal_one_rank_particle_by_particle(tmp_path):
     # far below what a wrong halo or a lost particle does (percent-level changes at once). Under `impact`: under
     # `pisph` shifting amplifies the solves' round-off difference by about 1.15 a step, to 0.1 dx after these 200
     # steps (1e-4 dx without shifting; docs/validation.md#two-ranks).
-    overrides = ("dx=0.0073", "scheme=impact", "solver.ksp_rtol=1e-10", "solver.correction_rtol=1e-10")
+    overrides = ("dx=0.0073", "scheme=impact", "solver.ksp_rtol=1e-10", "solver.correction_rtol=1e-10",
+                 "solver.correction_max_it=500")
     one, two = _state(tmp_path, 1, 200, *overrides), _state(tmp_path, 2, 200, *overrides)
     assert int(two["ranks"]) == 2
     assert np.array_equal(one["gid"], two["gid"])

@@ -242,7 +242,7 @@ def test_interface_band_across_a_rank_boundary(tmp_path):
     # the band. 2 ranks differ from 1 by the PPE tolerance (1e-10 here) times the conditioning only;
     # a band average that missed the halo would change pressures by percents at once
     data = _channel(1e-7, 0.5, 0.05, 0.3, half=True)
-    data["solver"] = {"ksp_rtol": 1e-10, "correction_rtol": 1e-10}
+    data["solver"] = {"ksp_rtol": 1e-10, "correction_rtol": 1e-10, "correction_max_it": 500}
     scene_file = tmp_path / "scene.json"
     scene_file.write_text(json.dumps(data))
     states = []

@@ -85,20 +85,21 @@ def test_dam_break_iterations_stay_flat_through_the_impact():
     # the lagged set-up took 15-20 iterations a solve at 20 across, 57 at 40 (docs/validation.md). With a new
     # set-up at every such change: 7 a solve all through (measured 6.8-7.4). Bound 10: above what a fresh
     # hierarchy needs, below what the stale one took. Both solves of a step to the same tolerance (the density
-    # correction's own, 1e-5, takes fewer iterations, which would hide a stale hierarchy in the mean).
-    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.35, **{"solver.correction_rtol": 1e-8}))
+    # correction's own, 1e-5 and at most 2 iterations, would hide a stale hierarchy in the mean).
+    sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.35, **{"solver.correction_rtol": 1e-8,
+                                                                       "solver.correction_max_it": 500}))
     sim.run()
     sim.close()
     late = [row for row in sim.history if row["time"] > 0.2]
     assert sum(r["ppe_iterations"] for r in late) / sum(r["ppe_solves"] for r in late) < 10
 
 
-def _dam_break_density(correction_rtol: float, courant: float):
+def _dam_break_density(solver: dict, courant: float):
     """(interior density error rms over the steps, volume change, GMRES iterations a step) of the dam break
-    at 20 across to t = 0.4 s (past the wall impact at 0.26 s)."""
+    at 20 across to t = 0.4 s (past the wall impact at 0.26 s), with the solver overrides `solver`."""
     errors = []
     sim = pisph.Simulation(pisph.load_case("dam_break", t_end=0.4, courant=courant,
-                                           **{"solver.correction_rtol": correction_rtol}))
+                                           **{f"solver.{key}": value for key, value in solver.items()}))
     while sim.time < sim.scene.t_end - 1e-12:
         sim.step()
         fields = sim.fields()
@@ -111,19 +112,20 @@ def _dam_break_density(correction_rtol: float, courant: float):
 
 
 def test_a_loose_density_correction_keeps_the_density():
-    # The density correction (the second solve of a divergence-free step) is solved to correction_rtol = 1e-5,
-    # not the PPE's 1e-8: what it leaves of the density error, the next step's correction takes. Past the impact
-    # the dam break is chaotic: two runs that differ only in the tolerance differ by up to 5 % in their mean
-    # interior density error (measured at courant 0.18-0.22, 20 across, to 0.4 s: -3.7 to +5.2 %, whichever is
-    # the looser; docs/validation.md#the-pressure-solve), so the runs are compared over three Courant numbers,
-    # which keeps the tolerance's effect and averages the scatter: loose against tight 0.00718 against 0.00701
-    # (+2.5 %), iterations 81 % of the tight runs'. Without the correction the run blows up at t = 0.35 s.
+    # The density correction (the second solve of a divergence-free step) stops at correction_rtol = 1e-5 or after
+    # correction_max_it = 2 iterations, far short of the PPE's accuracy: what it leaves of the density error, the
+    # next step's correction takes. Past the impact the dam break is chaotic: two runs that differ only in the
+    # tolerance differ by up to 5 % in their mean interior density error (measured at courant 0.18-0.22, 20 across,
+    # to 0.4 s: -3.7 to +5.2 %, whichever is the looser; docs/validation.md#the-pressure-solve), so the runs are
+    # compared over three Courant numbers, which keeps the tolerance's effect and averages the scatter: the scheme's
+    # against a correction solved to 1e-8 0.00709 against 0.00727 (-2.5 %), iterations 58 % of the tight runs'.
+    # Without the correction the run blows up at t = 0.35 s.
     # Bounds: the density error within 5 % of the tight runs' (the scatter of one pair, which the mean of three
     # divides by about 1.7), the volume within 0.2 % of it (single pairs differ by 0.02-0.24 %), and at most 90 %
     # of its iterations (the saving is real). Why not looser: docs/validation.md#the-pressure-solve.
     courants = (0.18, 0.2, 0.22)
-    loose, tight = ([_dam_break_density(rtol, courant) for courant in courants]
-                    for rtol in (pisph.get_scheme("pisph").correction_rtol, 1e-8))
+    loose, tight = ([_dam_break_density(solver, courant) for courant in courants]
+                    for solver in ({}, {"correction_rtol": 1e-8, "correction_max_it": 500}))
     loose, tight = np.mean(loose, axis=0), np.mean(tight, axis=0)
     assert loose[0] == pytest.approx(tight[0], rel=0.05)
     assert abs(loose[1] - tight[1]) < 2e-3
@@ -196,4 +198,30 @@ def test_a_second_right_hand_side_is_solved_with_the_same_matrix_and_hierarchy()
     assert np.abs(again - exact).max() < 1e-6 * exact.max()
     assert np.abs(first - 2.0 * exact).max() < 2e-6 * exact.max()  # the first solve was not overwritten
     assert solver.setups == {"start": 1} and stats.iterations > 0
+    solver.destroy()
+
+
+def test_a_partial_solve_stops_at_its_iterations_and_leaves_the_next_solve_whole():
+    # The density correction may stop after a few GMRES iterations (`Scheme.correction_max_it`): the iteration
+    # limit then ends the solve, it is not a failure, and the limit does not carry over to the next solve. The 1-D
+    # problem of the test above (exact solution known; GMRES + AMG takes 7 iterations to 1e-10): after 1 and 2
+    # iterations the largest error is 0.098 and 6.5e-5 of the largest value (measured), so bounds of 0.3 and 1e-3
+    # tell a partial solve from a whole one (1.8e-14) and from no solve at all (error 1), and each iteration must
+    # gain (the bound of 1 iteration over that of 2).
+    from pisph.pressure_solve import PressureSolver
+    solver = PressureSolver(rtol=1e-10, max_it=200, reuse_setup=1000)
+    n = 200
+    fixed = np.zeros(n, bool)
+    fixed[[0, -1]] = True
+    rhs = np.where(fixed, 0.0, 1.0)
+    exact = np.arange(n) * (n - 1 - np.arange(n)) / 2.0
+    solver.solve(_laplacian(n, fixed), None, rhs, np.zeros(n), fixed=fixed)
+    errors = []
+    for iterations in (1, 2):
+        partial, stats = solver.solve_again(rhs, np.zeros(n), iterations=iterations)
+        assert stats.iterations == iterations
+        errors.append(np.abs(partial - exact).max() / exact.max())
+    assert 1e-6 < errors[1] < 1e-3 < errors[0] < 0.3
+    whole, stats = solver.solve_again(rhs, np.zeros(n))
+    assert stats.iterations > 2 and np.abs(whole - exact).max() < 1e-6 * exact.max()
     solver.destroy()

@@ -15,7 +15,7 @@ from test_parallel import ENV, ROOT, _mpirun
 # later (at 0.5 s a faster machine finished it within that second)
 # both solves of a step to 1e-8 (`test_two_rank_checkpoint_restarted_on_one_rank`)
 CASE = ("solitary_flat", "t_end=1.0", "dx=0.01", "solver.ksp_rtol=1e-8", "solver.correction_rtol=1e-8",
-        "output.checkpoint_interval=0.2", "output.interval=0.1")
+        "solver.correction_max_it=500", "output.checkpoint_interval=0.2", "output.interval=0.1")
 
 
 def _gauges(directory):

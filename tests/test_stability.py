@@ -59,7 +59,7 @@ def test_no_surface_mode_grows_with_the_flume_scheme_at_the_papers_kernel_width(
 
 @pytest.mark.parametrize("half", [scheme_variant("pisph", laplacian="standard"),
                                   scheme_variant("pisph", ppe_source="density_invariant", density_relaxation=1.0,
-                                                 correction_rtol=None)],
+                                                 correction_rtol=None, correction_max_it=None)],
                          ids=["divergence_free_with_eq20", "density_invariant_corrected"])
 @pytest.mark.slow  # a validation of the paper's scheme (10-30 s): the default suite keeps under 10 minutes
 def test_it_takes_both_the_source_and_the_laplacian(half):

@@ -19,7 +19,8 @@ base = pisph.load_case("solitary_flat", **{
     # checks: the instruments' sums across the cut. The rest as in the case (filtered PPE positions).
     "scheme": dataclasses.replace(pisph.get_scheme("pisph"), name="pisph[no shifting]", shifting_coefficient=None,
                                   shifting_max_fraction=None),
-    "dx": 0.01, "t_end": 2.3, "solver.ksp_rtol": 1e-10, "solver.correction_rtol": 1e-10, "tank.length": 3.0,
+    "dx": 0.01, "t_end": 2.3, "solver.ksp_rtol": 1e-10, "solver.correction_rtol": 1e-10,
+    "solver.correction_max_it": 500, "tank.length": 3.0,
     "damping.length": 1.0,
     "fluid": [{"x_min": 0.0, "x_max": 3.0, "z_min": 0.0, "z_max": 0.1}], "instruments.crest": {"x_min": 0.2, "x_max": 2.0}})
 x = np.sort(build_particles(base).x)
