@@ -38,6 +38,7 @@ def settings(case: str, dx: float) -> list[tuple[str, dict]]:
         (f"{case}/courant0.4", {**base, "courant": 0.4}),
         (f"{case}/rtol1e-5", {**base, "solver.ksp_rtol": 1e-5}),
         (f"{case}/correction1e-3", {**base, "solver.correction_rtol": 1e-3}),
+        (f"{case}/correction_whole", {**base, "solver.correction_max_it": 500}),
         (f"{case}/wendland", {**base, "kernel": "wendland_c2"}),
         (f"{case}/no_shifting", {**base, **scheme_variant("pisph", shifting_coefficient=None, shifting_max_fraction=None)}),
         (f"{case}/density_surface", {**base, **scheme_variant("pisph", surface_detection="density")}),
@@ -81,6 +82,7 @@ def report(out: Path, runs) -> list[Path]:
         rows.append({"label": run.label, "case": run.case, "dx": scene.dx, "courant": scene.courant,
                      "kernel": scene.kernel, "scheme": scene.numerics.name, "ksp_rtol": scene.numerics.ksp_rtol,
                      "correction_rtol": scene.numerics.correction_rtol,
+                     "correction_max_it": scene.numerics.correction_max_it,
                      "amg_reuse": scene.numerics.amg_reuse, "wall_seconds": summary["wall_seconds"],
                      "ranks": summary["ranks"], "steps": summary["steps"], "particles": summary["n_particles"],
                      "failure": summary["failure"], "ppe_iterations": summary.get("mean_ppe_iterations"),
@@ -164,13 +166,15 @@ def _budget_table(out: Path, rows: list[dict]) -> Path:
     for case in sorted({r["case"] for r in rows}):
         points = [r for r in rows if r["case"] == case]
         lines += [f"## {case}", "", f"Error: {points[0].get('error_measure', '-')}.", "",
-                  "| run | dx [m] | courant | kernel | scheme | ksp_rtol | correction_rtol | amg_reuse | ranks | steps | "
+                  "| run | dx [m] | courant | kernel | scheme | ksp_rtol | correction_rtol | correction_max_it | amg_reuse | "
+                  "ranks | steps | "
                   "PPE it/step | volume | wall [s] | error |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(points, key=lambda r: r["wall_seconds"]):
             error = "failed" if r["failure"] else "reference" if r.get("reference") else f"{r['error']:.4f}"
             lines.append(f"| {r['label']} | {r['dx']:g} | {r['courant']:g} | {r['kernel']} | {r['scheme']} | "
-                         f"{r['ksp_rtol']:g} | {_value(r.get('correction_rtol'))} | {r['amg_reuse']} | {r['ranks']} | "
+                         f"{r['ksp_rtol']:g} | {_value(r.get('correction_rtol'))} | "
+                         f"{_value(r.get('correction_max_it'))} | {r['amg_reuse']} | {r['ranks']} | "
                          f"{r['steps']} | {_value(r.get('ppe_iterations'), '.1f')} | "
                          f"{_value(r.get('volume_change'), '+.2%')} | {r['wall_seconds']:.0f} | {error} |")
         lines += ["", "| budget | least error inside it |", "|---|---|"]
