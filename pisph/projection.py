@@ -121,9 +121,7 @@ class Projection:
             nl = build_neighbour_list(p.x, p.z, self.list_radius(max_speed, dt), self.skins(p, max_speed, dt),
                                       self.support)
         anchor = (p.x.copy(), p.z.copy())
-        # the loops at r_n (and those at r* and r_{n+1} below) read the list itself, uncut: its pairs beyond the
-        # support (within the skins) add exactly 0 there, and a cut costs about what it saves; the PPE's matrix
-        # takes a cut (no explicit zeros in its rows)
+        # the loops at r_n read the list itself: its pairs beyond the support (within the skins) add exactly 0 there
         near_n = nl
         u_star, w_star = self.predict(p, near_n, n, dt)
         if self.drag is not None:
@@ -137,13 +135,11 @@ class Projection:
         # particle then counts from up to lift beyond the support
         lift = self.scene.physics.gravity * dt * dt
         nl = self.cover(nl, anchor, x_star, z_star, margin=lift)
+        near_star = self.near(nl, x_star, z_star, margin=lift)
         xg, zg = self._positions(p, near_n, anchor, x_star, z_star, u_star, w_star, dt, n)
-        if xg is x_star:  # the PPE at r* (the identity tells): it and rho* share one cut
-            near_star = near_g = self.near(nl, x_star, z_star, margin=lift)
-        else:  # rho*'s pass reads the list itself, as the loops at r_n do; the PPE takes its own cut
-            near_star = nl
-            nl = self.cover(nl, anchor, xg, zg)
-            near_g = self.near(nl, xg, zg)
+        nl = self.cover(nl, anchor, xg, zg)
+        # the PPE at r* shares rho*'s cut (the identity tells; a copy would only cost one more cut)
+        near_g = near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
             rho_star, divergence, umbrella_open = self.predicted_sums(p, near_star, x_star, z_star, u_star, w_star,
                                                                       n, lift)
@@ -174,7 +170,7 @@ class Projection:
         self._exchange_positions(p, p.u, p.w)
         nl = self.cover(nl, anchor, p.x, p.z)
         if self.scheme.ppe_source == "divergence_free":
-            self.correct_density(p, nl, n, dt, surface, volume, coefficient)  # the list itself, as at r_n
+            self.correct_density(p, self.near(nl, p.x, p.z), n, dt, surface, volume, coefficient)
             nl = self.cover(nl, anchor, p.x, p.z)
         return nl
 
