@@ -121,8 +121,7 @@ class Projection:
             nl = build_neighbour_list(p.x, p.z, self.list_radius(max_speed, dt), self.skins(p, max_speed, dt),
                                       self.support)
         anchor = (p.x.copy(), p.z.copy())
-        # the loops at r_n read the list itself: its pairs beyond the support (within the skins) add exactly 0 there
-        near_n = nl
+        near_n = self.near(nl, *anchor)
         u_star, w_star = self.predict(p, near_n, n, dt)
         if self.drag is not None:
             self.drag.locate(p)  # every particle's zone from its position, for the filter and the drag
@@ -138,8 +137,9 @@ class Projection:
         near_star = self.near(nl, x_star, z_star, margin=lift)
         xg, zg = self._positions(p, near_n, anchor, x_star, z_star, u_star, w_star, dt, n)
         nl = self.cover(nl, anchor, xg, zg)
-        # the PPE at r* shares rho*'s cut (the identity tells; a copy would only cost one more cut)
-        near_g = near_star if xg is x_star else self.near(nl, xg, zg)
+        # the positions' lists are shared when the PPE is solved at r_n or r* (the identity tells; a copy would
+        # only cost one more cut)
+        near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
             rho_star, divergence, umbrella_open = self.predicted_sums(p, near_star, x_star, z_star, u_star, w_star,
                                                                       n, lift)
