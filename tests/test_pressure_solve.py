@@ -181,20 +181,24 @@ def test_the_amg_hierarchy_is_rebuilt_for_the_reasons_it_gives():
     solver.destroy()
 
 
+def _one_dimensional_problem(n: int = 200):
+    """(solver, n, fixed, rhs, exact): a solver to 1e-10, and the 1-D Poisson problem with P = 0 at both ends and
+    the source 1 (`_laplacian`), whose solution is P_i = i (n - 1 - i) / 2."""
+    from pisph.pressure_solve import PressureSolver
+    fixed = np.zeros(n, bool)
+    fixed[[0, -1]] = True
+    exact = np.arange(n) * (n - 1 - np.arange(n)) / 2.0
+    return (PressureSolver(rtol=1e-10, max_it=200, reuse_setup=1000), n, fixed, np.where(fixed, 0.0, 1.0), exact)
+
+
 def test_a_second_right_hand_side_is_solved_with_the_same_matrix_and_hierarchy():
     # The density correction solves the step's PPE matrix again (`PressureSolver.solve_again`): the answer must be
     # that matrix's solution for the new right-hand side, found without a new AMG set-up. A 1-D Laplacian with
     # P = 0 at both ends and the source 1: P_i = i (n - 1 - i) / 2 exactly; solved to 1e-10 (GMRES + AMG on 200
     # rows converges to that, far below the bound 1e-6 of the largest value, 9900).
-    from pisph.pressure_solve import PressureSolver
-    solver = PressureSolver(rtol=1e-10, max_it=200, reuse_setup=1000)
-    n = 200
-    fixed = np.zeros(n, bool)
-    fixed[[0, -1]] = True
-    rhs = np.where(fixed, 0.0, 1.0)
+    solver, n, fixed, rhs, exact = _one_dimensional_problem()
     first, _ = solver.solve(_laplacian(n, fixed), None, 2.0 * rhs, np.zeros(n), fixed=fixed)
     again, stats = solver.solve_again(rhs, np.zeros(n))
-    exact = np.arange(n) * (n - 1 - np.arange(n)) / 2.0
     assert np.abs(again - exact).max() < 1e-6 * exact.max()
     assert np.abs(first - 2.0 * exact).max() < 2e-6 * exact.max()  # the first solve was not overwritten
     assert solver.setups == {"start": 1} and stats.iterations > 0
@@ -208,13 +212,7 @@ def test_a_partial_solve_stops_at_its_iterations_and_leaves_the_next_solve_whole
     # iterations the largest error is 0.098 and 6.5e-5 of the largest value (measured), so bounds of 0.3 and 1e-3
     # tell a partial solve from a whole one (1.8e-14) and from no solve at all (error 1), and each iteration must
     # gain (the bound of 1 iteration over that of 2).
-    from pisph.pressure_solve import PressureSolver
-    solver = PressureSolver(rtol=1e-10, max_it=200, reuse_setup=1000)
-    n = 200
-    fixed = np.zeros(n, bool)
-    fixed[[0, -1]] = True
-    rhs = np.where(fixed, 0.0, 1.0)
-    exact = np.arange(n) * (n - 1 - np.arange(n)) / 2.0
+    solver, n, fixed, rhs, exact = _one_dimensional_problem()
     solver.solve(_laplacian(n, fixed), None, rhs, np.zeros(n), fixed=fixed)
     errors = []
     for iterations in (1, 2):
