@@ -36,6 +36,8 @@ def _data(**changes):
     ({"scheme": "impact", "solver": {"shifting_coefficient": 1.0}}, "solver.shifting_coefficient: scheme 'impact'"),
     ({"scheme": "gui2015", "solver": {"correction_rtol": 1e-3}}, "solver.correction_rtol: scheme 'gui2015' does not"),
     ({"scheme": "impact", "solver": {"correction_rtol": 0.5}}, "solver.correction_rtol: must be in"),
+    ({"scheme": "gui2015", "solver": {"correction_max_it": 2}}, "solver.correction_max_it: scheme 'gui2015' does not"),
+    ({"scheme": "impact", "solver": {"correction_max_it": 0}}, "solver.correction_max_it: must be a positive integer"),
     ({"scheme": "impact", "solver": {"noise_filter": 0.1}}, "solver.noise_filter: scheme 'impact' does not use it"),
     ({"scheme": "pisph", "solver": {"noise_filter": 0.9}}, "solver.noise_filter: must be in [0.0, 0.5]"),
     ({"scheme": {"name": "mine", "ppe_source": "divergence_free"}}, "scheme.laplacian: missing value"),
