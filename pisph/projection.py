@@ -4,7 +4,7 @@
   noise filter   u* -= eps (u* - <u*>), <u*> the local linear fit of u*                 (`filter_noise`)
   porous drag    in a porous zone u* -> u*/(1 + dt a), c -> c/(1 + dt a)                 (Eq. 4, `porous_drag.py`)
   free surface   rho* = sum_b m_b W(r*_ab) < ratio rho0 (or an open umbrella) -> P = 0    (Eq. 16, section 5.1)
-  PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt                 (Eq. 10)
+  PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt at the PPE's positions (Eq. 10)
   wall condition P_s of every solid particle from the fluid around it                    (`wall_pressure.py`)
   solve          div(c grad P) = S, c = 1/rho0                                           (Eq. 20, `pressure_solve.py`)
   interface      P of the band along a porous zone's edge Shepard-averaged        (section 5.5, `porous_interface.py`)
@@ -141,8 +141,11 @@ class Projection:
         # only cost one more cut)
         near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
+            at_star = xg is x_star
             rho_star, divergence, umbrella_open = self.predicted_sums(p, near_star, x_star, z_star, u_star, w_star,
-                                                                      n, lift)
+                                                                      n, lift, at_star)
+            if self.scheme.ppe_source == "divergence_free" and not at_star:
+                divergence = self.divergence_at(p, near_g, xg, zg, u_star, w_star, n)
             surface = self.free_surface(p, rho_star, umbrella_open, n)
             source = self._source(rho_star, divergence, dt, n)
             if self._jump_source:
@@ -246,14 +249,23 @@ class Projection:
         [film] = self._local(total, film)
         return surface, film
 
-    def predicted_sums(self, p, nl, x_star, z_star, u_star, w_star, n, lift):
+    def predicted_sums(self, p, nl, x_star, z_star, u_star, w_star, n, lift, divergence):
         """(rho*, div u*, umbrella-open) at r* in one pass over the pairs (`predicted_pass`): rho* of Eq. (16) with the
-        solid lift, div u* where the source needs it (with porous zones of u* before the drag, kept by
-        `porous_drag`), the umbrella test where the scheme has it."""
+        solid lift, div u* where the source needs it there (`divergence`: the PPE at r*; with porous zones of u* before
+        the drag, kept by `porous_drag`), the umbrella test where the scheme has it."""
         u, w = self._prediction if self._jump_source else (u_star, w_star)
         return predicted_pass(nl.offsets, nl.indices, x_star, z_star, u, w, p.mass, self.scene.physics.rho0, p.kind,
                               self.h, self.kernel, n, lift, self.scheme.surface_detection == "density_or_umbrella",
-                              self.scheme.ppe_source == "divergence_free")
+                              divergence and self.scheme.ppe_source == "divergence_free")
+
+    def divergence_at(self, p, nl, x, z, u_star, w_star, n):
+        """div u* in difference form at the PPE's positions (x, z) where they are not r* (`operators.velocity_divergence`;
+        with porous zones of u* before the drag): the source where the matrix and the gradient are. Taken at r* while
+        the matrix stood at the filtered positions, a source u* dt away from its operator, the dam break's collapse
+        gained 1.74 % of its energy at 20 across instead of 1.50 % (docs/validation.md#dam_break)."""
+        u, w = self._prediction if self._jump_source else (u_star, w_star)
+        return operators.velocity_divergence(nl.offsets, nl.indices, x, z, u, w, p.mass,
+                                             np.full(len(p), self.scene.physics.rho0), p.kind, self.h, self.kernel, n)
 
     def free_surface(self, p, rho_star, umbrella_open, n) -> np.ndarray:
         """Surface particles of the owned fluid: rho* < ratio rho0 (section 5.1), and with the umbrella
@@ -267,7 +279,8 @@ class Projection:
         return self.scheme.density_relaxation * (rho0 - rho_star) / (rho0 * dt * dt)
 
     def divergence_free_source(self, rho_star, divergence, dt, n):
-        """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form (`predicted_sums`)."""
+        """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form at the PPE's positions
+        (`predicted_sums` at r*, else `divergence_at`)."""
         return divergence / dt
 
     def porous_divergence_free_source(self, rho_star, divergence, dt, n):

@@ -115,15 +115,16 @@ def test_a_loose_density_correction_keeps_the_density():
     # The density correction (the second solve of a divergence-free step) stops at correction_rtol = 1e-5 or after
     # correction_max_it = 2 iterations, far short of the PPE's accuracy: what it leaves of the density error, the
     # next step's correction takes. Past the impact the dam break is chaotic: two runs that differ only in the
-    # tolerance differ by up to 5 % in their mean interior density error (measured at courant 0.18-0.22, 20 across,
-    # to 0.4 s: -3.7 to +5.2 %, whichever is the looser; docs/validation.md#the-pressure-solve), so the runs are
-    # compared over three Courant numbers, which keeps the tolerance's effect and averages the scatter: the scheme's
-    # against a correction solved to 1e-8 0.00709 against 0.00727 (-2.5 %), iterations 58 % of the tight runs'.
-    # Without the correction the run blows up at t = 0.35 s.
-    # Bounds: the density error within 5 % of the tight runs' (the scatter of one pair, which the mean of three
-    # divides by about 1.7), the volume within 0.2 % of it (single pairs differ by 0.02-0.24 %), and at most 90 %
+    # correction differ by up to 8 % in their mean interior density error (20 across, to 0.4 s, the scheme's
+    # against a correction solved to 1e-8, courant 0.18 / 0.19 / 0.2 / 0.21 / 0.22: +1.1 / -4.5 / +7.1 / +1.6 /
+    # +7.8 %; docs/validation.md#the-pressure-solve), so the runs are compared over five Courant numbers, which keeps
+    # the correction's effect and averages the scatter: 0.00754 against 0.00735 (+2.6 %), iterations 58 % of the
+    # tight runs'. (Over the three of 0.18, 0.2 and 0.22 alone: +5.4 %; with the source at r* instead of the PPE's
+    # positions, -2.5 %.) Without the correction the run blows up at t = 0.35 s.
+    # Bounds: the density error within 5 % of the tight runs' (the scatter of one pair, which the mean of five
+    # divides by about 2), the volume within 0.2 % of it (single pairs differ by 0.02-0.24 %), and at most 90 %
     # of its iterations (the saving is real). Why not looser: docs/validation.md#the-pressure-solve.
-    courants = (0.18, 0.2, 0.22)
+    courants = (0.18, 0.19, 0.2, 0.21, 0.22)
     loose, tight = ([_dam_break_density(solver, courant) for courant in courants]
                     for solver in ({}, {"correction_rtol": 1e-8, "correction_max_it": 500}))
     loose, tight = np.mean(loose, axis=0), np.mean(tight, axis=0)
