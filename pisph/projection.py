@@ -260,9 +260,8 @@ class Projection:
 
     def divergence_at(self, p, nl, x, z, u_star, w_star, n):
         """div u* in difference form at the PPE's positions (x, z) where they are not r* (`operators.velocity_divergence`;
-        with porous zones of u* before the drag): the source where the matrix and the gradient are. Taken at r* while
-        the matrix stood at the filtered positions, a source u* dt away from its operator, the dam break's collapse
-        gained 1.74 % of its energy at 20 across instead of 1.50 % (docs/validation.md#dam_break)."""
+        with porous zones of u* before the drag): the source where the matrix and the gradient are, not u* dt away
+        from them; taken at r*, the dam break's collapse gained more energy (docs/validation.md#dam_break)."""
         u, w = self._prediction if self._jump_source else (u_star, w_star)
         return operators.velocity_divergence(nl.offsets, nl.indices, x, z, u, w, p.mass,
                                              np.full(len(p), self.scene.physics.rho0), p.kind, self.h, self.kernel, n)
