@@ -3,8 +3,8 @@
   predict        u* = u_n + (g + nu lap u_n + f) dt,  r* = r_n + u* dt                  (Eq. 7-9)
   noise filter   u* -= eps (u* - <u*>), <u*> the local linear fit of u*                 (`filter_noise`)
   porous drag    in a porous zone u* -> u*/(1 + dt a), c -> c/(1 + dt a)                 (Eq. 4, `porous_drag.py`)
-  free surface   rho* = sum_b m_b W(r*_ab) < ratio rho0 (or an open umbrella) -> P = 0    (Eq. 16, section 5.1)
-  PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt at the PPE's positions (Eq. 10)
+  free surface   rho = sum_b m_b W_ab < ratio rho0 (or an open umbrella) -> P = 0, at the PPE's positions (Eq. 16)
+  PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt                 (Eq. 10)
   wall condition P_s of every solid particle from the fluid around it                    (`wall_pressure.py`)
   solve          div(c grad P) = S, c = 1/rho0                                           (Eq. 20, `pressure_solve.py`)
   interface      P of the band along a porous zone's edge Shepard-averaged        (section 5.5, `porous_interface.py`)
@@ -85,6 +85,9 @@ class Projection:
         self._jump_source = bool(scene.porous) and scheme.ppe_source == "divergence_free"
         if self._jump_source:
             self._source = self.porous_divergence_free_source
+        # The density, the surface and the divergence are taken where the PPE is, except for the density-invariant
+        # source, which is the density the predicted step gives: at r* (`advance`).
+        self._density_at_star = scheme.operator_positions == "predicted" or scheme.ppe_source == "density_invariant"
         self.interface = (InterfaceTreatment(scene, open_region(scene))
                           if scene.porous and scene.porous.interface_treatment else None)
 
@@ -130,29 +133,29 @@ class Projection:
         if self.drag is not None:
             u_star, w_star, coefficient = self.porous_drag(p, dt, u_star, w_star, coefficient)
         x_star, z_star = p.x + u_star * dt, p.z + w_star * dt
-        # rho* takes a solid lift = g dt^2 further in z (`operators.predicted_density`): a solid above a fluid
-        # particle then counts from up to lift beyond the support
-        lift = self.scene.physics.gravity * dt * dt
-        nl = self.cover(nl, anchor, x_star, z_star, margin=lift)
-        near_star = self.near(nl, x_star, z_star, margin=lift)
         xg, zg = self._positions(p, near_n, anchor, x_star, z_star, u_star, w_star, dt, n)
+        if self._density_at_star:
+            # rho* takes a solid lift = g dt^2 further in z (`operators.predicted_density`): a solid above a fluid
+            # particle then counts from up to lift beyond the support
+            lift = self.scene.physics.gravity * dt * dt
+            nl = self.cover(nl, anchor, x_star, z_star, margin=lift)
+            near_d, xd, zd = self.near(nl, x_star, z_star, margin=lift), x_star, z_star
         nl = self.cover(nl, anchor, xg, zg)
-        # the positions' lists are shared when the PPE is solved at r_n or r* (the identity tells; a copy would
-        # only cost one more cut)
-        near_g = near_n if xg is anchor[0] else near_star if xg is x_star else self.near(nl, xg, zg)
+        # the positions' lists are shared where the positions are (the identity tells; a copy would only cost one
+        # more cut)
+        near_g = (near_n if xg is anchor[0] else near_d if self._density_at_star and xg is x_star
+                  else self.near(nl, xg, zg))
+        if not self._density_at_star:
+            lift, near_d, xd, zd = 0.0, near_g, xg, zg
         with self.timers.stage("operators"):
-            at_star = xg is x_star
-            rho_star, divergence, umbrella_open = self.predicted_sums(p, near_star, x_star, z_star, u_star, w_star,
-                                                                      n, lift, at_star)
-            if self.scheme.ppe_source == "divergence_free" and not at_star:
-                divergence = self.divergence_at(p, near_g, xg, zg, u_star, w_star, n)
-            surface = self.free_surface(p, rho_star, umbrella_open, n)
-            source = self._source(rho_star, divergence, dt, n)
+            rho, divergence, umbrella_open = self.density_pass(p, near_d, xd, zd, u_star, w_star, n, lift)
+            surface = self.free_surface(p, rho, umbrella_open, n)
+            source = self._source(rho, divergence, dt, n)
             if self._jump_source:
                 source = source - self.coefficient_jump_source(p, near_g, xg, zg, u_star, w_star, volume, coefficient,
                                                                dt, n)
             source = self._closed_domain(surface, source, p, n)
-        rho_star, surface = self._local(total, rho_star, surface)
+        rho, surface = self._local(total, rho, surface)
         with self.timers.stage("operators"):
             spray = unanchored_clusters(near_g.offsets, near_g.indices, xg, zg, p.kind, surface, self.support, n)
         [surface] = self._local(total, surface[:n] | spray)
@@ -168,7 +171,7 @@ class Projection:
                                       wall_constant, self.h, self.kernel)
             u_new, w_new = self.correct(p, near_g, xg, zg, pressure, u_star, w_star, volume, coefficient, dt, n)
             self.move(p, n, u_new, w_new, dt)
-            p.p, p.rho, p.free_surface = pressure, rho_star, surface
+            p.p, p.rho, p.free_surface = pressure, rho, surface
         self.move_bodies(p, n, time, dt)
         self._exchange_positions(p, p.u, p.w)
         nl = self.cover(nl, anchor, p.x, p.z)
@@ -249,28 +252,22 @@ class Projection:
         [film] = self._local(total, film)
         return surface, film
 
-    def predicted_sums(self, p, nl, x_star, z_star, u_star, w_star, n, lift, divergence):
-        """(rho*, div u*, umbrella-open) at r* in one pass over the pairs (`predicted_pass`): rho* of Eq. (16) with the
-        solid lift, div u* where the source needs it there (`divergence`: the PPE at r*; with porous zones of u* before
-        the drag, kept by `porous_drag`), the umbrella test where the scheme has it."""
+    def density_pass(self, p, nl, x, z, u_star, w_star, n, lift):
+        """(rho, div u*, umbrella-open) at (x, z) in one pass over the pairs (`predicted_pass`): the summation
+        density of Eq. (16) (with the solid lift at r*), div u* in difference form for the divergence-free source
+        (with porous zones of u* before the drag, kept by `porous_drag`), the umbrella test where the scheme has it.
+        (x, z) are the PPE's positions (r* for the density-invariant source: `_density_at_star`), so that the
+        surface, the source, the matrix and the gradient are taken in one place (docs/validation.md#dam_break)."""
         u, w = self._prediction if self._jump_source else (u_star, w_star)
-        return predicted_pass(nl.offsets, nl.indices, x_star, z_star, u, w, p.mass, self.scene.physics.rho0, p.kind,
+        return predicted_pass(nl.offsets, nl.indices, x, z, u, w, p.mass, self.scene.physics.rho0, p.kind,
                               self.h, self.kernel, n, lift, self.scheme.surface_detection == "density_or_umbrella",
-                              divergence and self.scheme.ppe_source == "divergence_free")
+                              self.scheme.ppe_source == "divergence_free")
 
-    def divergence_at(self, p, nl, x, z, u_star, w_star, n):
-        """div u* in difference form at the PPE's positions (x, z) where they are not r* (`operators.velocity_divergence`;
-        with porous zones of u* before the drag): the source where the matrix and the gradient are, not u* dt away
-        from them; taken at r*, the dam break's collapse gained more energy (docs/validation.md#dam_break)."""
-        u, w = self._prediction if self._jump_source else (u_star, w_star)
-        return operators.velocity_divergence(nl.offsets, nl.indices, x, z, u, w, p.mass,
-                                             np.full(len(p), self.scene.physics.rho0), p.kind, self.h, self.kernel, n)
-
-    def free_surface(self, p, rho_star, umbrella_open, n) -> np.ndarray:
-        """Surface particles of the owned fluid: rho* < ratio rho0 (section 5.1), and with the umbrella
-        test also a particle with nothing over it (Marrone et al. 2010; `free_surface.open_umbrella`)."""
+    def free_surface(self, p, rho, umbrella_open, n) -> np.ndarray:
+        """Surface particles of the owned fluid: rho < ratio rho0 at the PPE's positions (section 5.1: rho*), and
+        with the umbrella test also a particle with nothing over it (Marrone et al. 2010; `free_surface.open_umbrella`)."""
         rho0 = self.scene.physics.rho0
-        return detect_free_surface(rho_star, p.kind[:n], rho0, self.scheme.free_surface_ratio) | umbrella_open
+        return detect_free_surface(rho, p.kind[:n], rho0, self.scheme.free_surface_ratio) | umbrella_open
 
     def density_invariant_source(self, rho_star, divergence, dt, n):
         """S = alpha (rho0 - rho*)/(rho0 dt^2) (Eq. 10; alpha = density_relaxation, 1 in the paper)."""
@@ -279,12 +276,12 @@ class Projection:
 
     def divergence_free_source(self, rho_star, divergence, dt, n):
         """S = div u* / dt (Cummins & Rudman 1999), the divergence in difference form at the PPE's positions
-        (`predicted_sums` at r*, else `divergence_at`)."""
+        (`density_pass`)."""
         return divergence / dt
 
     def porous_divergence_free_source(self, rho_star, divergence, dt, n):
         """With porous zones: S = c_a rho0 div(u*)/dt - rho0 J(u*)/dt, u* the prediction before the drag (kept by
-        `porous_drag`; `predicted_sums` takes its divergence), the first part here and J, the coefficient's jump, in
+        `porous_drag`; `density_pass` takes its divergence), the first part here and J, the coefficient's jump, in
         `coefficient_jump_source` at the matrix's positions. The plain div(u*/(1 + dt a))/dt differs from it
         by a discretisation error where c jumps: in still water beside a porous block it made
         (docs/validation.md#porous), a flow at the foot of the interface that grows to a blow-up for
