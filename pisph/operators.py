@@ -238,23 +238,6 @@ def fluid_velocity_sums(offsets, indices, x, z, u, w, kind, h, kernel, a):
     return total, su, sw
 
 
-@njit(cache=True)
-def shepard_velocity(offsets, indices, x, z, u, w, kind, h, kernel, n_out):
-    """Kernel average of the fluid velocity, Shepard-normalised: sum_b W_ab u_b / sum_b W_ab over the
-    fluid particles b (self included), for fluid a < n_out; zero elsewhere."""
-    su = np.zeros(n_out)
-    sw = np.zeros(n_out)
-    w0 = kernel_value(0.0, h, kernel)
-    for a in range(n_out):
-        if kind[a] != FLUID:
-            continue
-        total, tu, tw = fluid_velocity_sums(offsets, indices, x, z, u, w, kind, h, kernel, a)
-        total += w0
-        su[a] = (tu + w0 * u[a]) / total
-        sw[a] = (tw + w0 * w[a]) / total
-    return su, sw
-
-
 # Fewest neighbours for the linear fit of `linear_fit_velocity`: at h = 1.3 dx a lattice particle has 20 within 2h,
 # one of the top row 12, a corner 7, a one-particle film 4-6; the fit down to 3 neighbours let the 80-across dam
 # break blow up (docs/validation.md#dam_break)

@@ -101,8 +101,9 @@ class Projection:
         """Each particle's skin: the distance it may travel from r_n to any position of the step, at most half
         the skin of `list_radius` (whose cells the list keeps). It moves u* dt, |u*| <= |u| + 2 g dt (a net
         acceleration up to twice gravity), and the filtered positions add beta (u* - <u*>) dt, bounded by the spread
-        of the velocity over the 3 x 3 cells around it (`neighbours.block_spread`; at a porous interface the
-        average mixes the fast and the slow water) plus g dt for the neighbours' different accelerations; then the
+        of the velocity over the 3 x 3 cells around it (`neighbours.block_spread`; the local fit <u*> lies within
+        the spread of the velocities it fits but where it extrapolates) plus g dt for the neighbours' different
+        accelerations; then the
         solid lift g dt^2 and 0.01 dx for the density correction. Velocities 10 % over; a particle that travels
         further makes `cover` search again (tests/test_neighbours.py)."""
         g = self.scene.physics.gravity
@@ -201,28 +202,34 @@ class Projection:
                 fluid_update(p.kind, p.w, dt, az, np.array([physics.gravity]), p.w))
 
     def filter_noise(self, p: Particles, nl: NeighbourList, u_star, w_star, n: int):
-        """u* -= eps (u* - <u*>) for the fluid (eps = noise_filter), <u*> the local linear fit of u* at r_n over
-        the fluid neighbours in the same porous zone or the same clear water (`operators.linear_fit_velocity`).
-        The PPE answers particle-scale divergence with a particle-scale pressure whose kick each step the
-        compact Laplacian does not take back; the filter takes a share of that velocity a step
+        """u* -= eps (u* - <u*>) for the fluid (eps = noise_filter), <u*> the local linear fit of u* at r_n
+        (`local_fit`). The PPE answers particle-scale divergence with a particle-scale pressure whose kick each step
+        the compact Laplacian does not take back; the filter takes a share of that velocity a step
         (tests/test_dam_break.py). A linear flow passes untouched, under the free surface too, and clear water
         is not averaged with the slow water of a porous zone: a Shepard average did both, a viscosity that
         damped the wave over the porous bed (tests/test_porous_bed.py). Before the projection, so that the
         corrected velocity still carries the particle-scale motion that orders the particles (after it, a
         surface mode grows: tests/test_stability.py)."""
-        with self.timers.stage("operators"):
-            mean_u, mean_w = operators.linear_fit_velocity(nl.offsets, nl.indices, p.x, p.z, u_star, w_star, p.kind,
-                                                           p.zone, self.h, self.kernel, n)
-        mean_u, mean_w = self._local(len(p), mean_u, mean_w)
+        mean_u, mean_w = self._fit = self.local_fit(p, nl, u_star, w_star, n)
         eps = self.scheme.noise_filter
         return (fluid_update(p.kind, u_star, -eps, u_star, mean_u, u_star),
                 fluid_update(p.kind, w_star, -eps, w_star, mean_w, w_star))
+
+    def local_fit(self, p: Particles, nl: NeighbourList, u_star, w_star, n: int):
+        """<u*>, the local linear fit of u* at r_n over the fluid neighbours in the same porous zone or the same
+        clear water (`operators.linear_fit_velocity`), owned and halo particles."""
+        with self.timers.stage("operators"):
+            mean_u, mean_w = operators.linear_fit_velocity(nl.offsets, nl.indices, p.x, p.z, u_star, w_star, p.kind,
+                                                           p.zone, self.h, self.kernel, n)
+        return self._local(len(p), mean_u, mean_w)
 
     def porous_drag(self, p: Particles, dt: float, u_star, w_star, coefficient):
         """In a porous zone: u* -> u*/(1 + dt a) and c -> c/(1 + dt a), a the Darcy-Forchheimer drag at |u_n|
         (Eq. 4, point-implicit; `porous_drag.py`), p.zone located this step (`advance`)."""
         self._factor = factor = self.drag.implicit_factor(p, dt)
         self._prediction = (u_star, w_star)
+        if self.scheme.noise_filter is not None:  # the filtered positions' fit, of u* as the drag leaves it
+            self._fit = (self._fit[0] * factor, self._fit[1] * factor)
         return u_star * factor, w_star * factor, coefficient * factor
 
     def interface_pressure(self, p, nl, x, z, pressure, surface, volume, weight_sum, wall_constant, n):
@@ -306,13 +313,14 @@ class Projection:
         return anchor
 
     def filtered_positions(self, p, nl, anchor, x_star, z_star, u_star, w_star, dt, n):
-        """r_n + beta (u* - <u*>) dt, <u*> the Shepard (1968) kernel average of u*: the smooth (wave) part of
-        the motion is taken at r_n, the particle-scale rest beta times as implicitly as the paper does
-        (beta = noise_damping; tests/test_wave_damping.py). Solid particles stay at r_n."""
-        with self.timers.stage("operators"):
-            mean_u, mean_w = operators.shepard_velocity(nl.offsets, nl.indices, anchor[0], anchor[1], u_star, w_star,
-                                                        p.kind, self.h, self.kernel, n)
-        mean_u, mean_w = self._local(len(p), mean_u, mean_w)
+        """r_n + beta (u* - <u*>) dt, <u*> the local linear fit of u* (`local_fit`; the noise filter's, of u* before
+        the filter, where the scheme has one: u* - <u*> is then (1 - eps) times the particle-scale part): the smooth
+        (wave) part of the motion is taken at r_n, the particle-scale rest beta times as implicitly as the paper
+        does (beta = noise_damping; tests/test_wave_damping.py). A linear flow is smooth on any support; a
+        Shepard average, biased by h grad u at the surface, took part of it for noise. Solid particles stay at
+        r_n."""
+        mean_u, mean_w = self._fit if self.scheme.noise_filter is not None else self.local_fit(p, nl, u_star,
+                                                                                                w_star, n)
         beta_dt = self.scheme.noise_damping * dt
         return (fluid_update(p.kind, anchor[0], beta_dt, u_star, mean_u, anchor[0]),
                 fluid_update(p.kind, anchor[1], beta_dt, w_star, mean_w, anchor[1]))
