@@ -39,7 +39,8 @@ def _decay(positions: str) -> tuple[float, float]:
 @pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_filtered_positions_keep_the_wave_the_papers_damp_it():
     # measured (1 rank, A/d = 0.2, courant 0.2, the case's divergence-free source and corrected
-    # Laplacian): filtered: crest 1.008 A at 5 d, decay 0.3 % over 20 d; predicted: 0.967 A, decay
+    # Laplacian): filtered: crest 1.009 A at 5 d, decay -0.03 % over 20 d (2026-12-21, the local fit as <u*>;
+    # with a Shepard average 1.007 A, 0.8 %); predicted: 0.967 A, decay
     # 9.9 % (with the density-invariant source: 1.003 A, 2.9 %; 0.964 A, 12.2 %). The 5 % bound holds for "filtered" with room
     # (the physical laminar decay, Keulegan, is 1.4 % here); "predicted" must lose at least twice
     # as much, or the mechanism the option is built on is not there.
@@ -72,9 +73,9 @@ def _still_shallow(positions: str, t_end: float) -> float:
 def test_filtered_positions_keep_shallow_still_water_still():
     # Nothing at the start of the step damps particle-scale noise; "filtered" takes that part twice
     # as implicitly as the paper (noise_damping = 2). Measured, 1 m x 0.1 m at dx = 0.01, largest
-    # speed at t = 3 s: 9.3e-5 m/s (filtered), 4.2e-4 ("start"), 2e-4 (the paper's positions and
-    # update); with the trapezoid update and "start" 0.027 m/s (now refused). Bound 1.6e-4 m/s
-    # (0.016 % of sqrt(g d)): 1.7 times the measured value, below what "start" and the paper reach.
+    # speed at t = 3 s: 1.30e-4 m/s (filtered, the local fit as <u*>; 9.3e-5 with a Shepard average), 4.2e-4
+    # ("start"), 2e-4 (the paper's positions and update); with the trapezoid update and "start" 0.027 m/s (now
+    # refused). Bound 1.6e-4 m/s (0.016 % of sqrt(g d)): below what "start" and the paper reach.
     assert _still_shallow("filtered", 3.0) < 1.6e-4
 
 
