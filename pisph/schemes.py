@@ -15,8 +15,9 @@ The choices (`Scheme` fields) and where they act:
   (`operators.pressure_gradient_corrected`).
 - `surface_detection`: "density" is the paper's rho* < ratio rho0 test; "density_or_umbrella" also flags
   particles with nothing over them (Marrone et al. 2010; `free_surface.open_umbrella`).
-- `operator_positions`: where the PPE, the wall condition and the gradient are evaluated: "predicted" r*
-  (the paper), "start" r_n, "filtered" r_n + noise_damping (u* - <u*>) dt (`projection.operator_positions`).
+- `operator_positions`: where the PPE, the wall condition, the gradient and (for the divergence-free source) the
+  surface test are evaluated: "predicted" r* (the paper), "start" r_n, "filtered" r_n + noise_damping (u* - <u*>) dt,
+  <u*> the local linear fit of u* (`projection.Projection.filtered_positions`).
 - `position_update`: "trapezoid" is Eq. (13); "projected" is r_{n+1} = r_n + u_{n+1} dt.
 - `shifting_coefficient`: None, or the coefficient A of Fickian shifting (Lind et al. 2012; `shifting.py`).
 - `noise_filter`: None, or the share eps of the particle-scale velocity taken off the prediction each step,
@@ -43,7 +44,7 @@ TUNING_DOC = {
     "correction_max_it": "GMRES iterations of the density-correction solve at most; it ends there, converged or not",
     "ksp_max_it": "GMRES iteration limit",
     "amg_reuse": "PPE solves that share one BoomerAMG set-up (`pressure_solve.py`)",
-    "free_surface_ratio": "rho*/rho0 below which a particle is a surface particle",
+    "free_surface_ratio": "summation density over rho0 (at the PPE's positions) below which a particle is a surface particle",
     "density_relaxation": "share of the density error the density-invariant source removes per step (Eq. 10: 1)",
     "noise_damping": "how implicitly particle-scale noise is taken by the filtered positions",
     "shifting_coefficient": "A of the shifting distance D = A h |u| dt",
