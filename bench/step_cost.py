@@ -9,7 +9,9 @@ the same run) and under the default scheme, the flume (`solitary_flat`, its wave
 dam break (the 2:1 column) under the default scheme and under `impact`, Case I (`porous_bed`) and the same
 scene with its bed as clear water (the porous stages' cost). Each
 runs `warmup` steps (numba compilation, the first AMG set-up, the flow getting under way), then `rounds`
-rounds of `steps` timed steps, the cases in turn; each case's best round is reported. Sizes: the still_water case rescaled, twice as long as deep. Prints a table and writes
+rounds of `steps` timed steps, the cases in turn; each case's best round is reported, and beside it the median over
+the rounds of the case's time over the reference's in the same round (the host's speed moves by half within a
+minute here: the best rounds of two cases may come from different speeds, a round's pair from nearly one). Sizes: the still_water case rescaled, twice as long as deep. Prints a table and writes
 JSON. This is a benchmark, not a test: it never fails on a time.
 """
 from __future__ import annotations
@@ -18,6 +20,7 @@ import argparse
 import json
 import math
 import platform
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -89,6 +92,11 @@ def measure(scenes: dict[str, pisph.Scene], steps: int, warmup: int, rounds: int
     return rows
 
 
+def _paired(times: list[float], reference: list[float]) -> float:
+    """The median over the rounds of times[i] / reference[i]: each case against the reference of its own round."""
+    return float(statistics.median(t / r for t, r in zip(times, reference, strict=True)))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20)
@@ -106,14 +114,18 @@ def main() -> None:
     rows += measure({f"still_water/{n}": scene_for(n) for n in sizes}, args.steps, min(args.warmup, 3), args.rounds)
     reference = next((r["us_per_particle_step"] for r in rows if r["case"] == REFERENCE), None)
     header = f"{'case':>22} {'fluid':>7} {'all':>7} {'ms/step':>8} " + " ".join(f"{s[:10]:>10}" for s in STAGES) + \
-             f" {'us/p-step':>9} {'ratio':>6} {'GMRES it':>8}"
+             f" {'us/p-step':>9} {'ratio':>6} {'paired':>6} {'GMRES it':>8}"
     print(header)
+    rounds = next((r["rounds_us_per_particle_step"] for r in rows if r["case"] == REFERENCE), None)
     for r in rows:
         r["ratio_to_reference"] = r["us_per_particle_step"] / reference if reference else None
+        r["median_paired_ratio"] = _paired(r["rounds_us_per_particle_step"], rounds) if rounds and \
+            r["case"] in CASES else None
         ratio = f"{r['ratio_to_reference']:>6.2f}" if reference else f"{'':>6}"
+        paired = f"{r['median_paired_ratio']:>6.2f}" if r["median_paired_ratio"] else f"{'':>6}"
         print(f"{r['case']:>22} {r['n_fluid']:>7} {r['n_particles']:>7} {r['ms_per_step']:>8.1f} " +
               " ".join(f"{r['split_ms'][s]:>10.2f}" for s in STAGES) +
-              f" {r['us_per_particle_step']:>9.3f} {ratio} {r['mean_gmres_iterations']:>8.1f}")
+              f" {r['us_per_particle_step']:>9.3f} {ratio} {paired} {r['mean_gmres_iterations']:>8.1f}")
     Path(args.json).write_text(json.dumps({"machine": platform.node(), "python": platform.python_version(),
                                            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
                                            "reference": REFERENCE, "rows": rows}, indent=2))

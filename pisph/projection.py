@@ -49,6 +49,9 @@ from .wall_pressure import extrapolate_wall_pressure, wall_velocity, wall_weight
 
 log = logging.getLogger(__name__)
 _ZERO = np.zeros(1)  # the offset of an update that has none (`fluid_updates.fluid_update`)
+# The density correction's list is cut CORRECTION_ROOM dx beyond the support: the correction moves a particle by
+# far less (c grad Q dt^2, the density error's share of dx), and the list then holds the shift's pairs after it
+CORRECTION_ROOM = 0.06
 
 
 class Projection:
@@ -115,8 +118,9 @@ class Projection:
 
     # -- the step ---------------------------------------------------------------------
     def advance(self, p: Particles, n: int, dt: float, max_speed: float, time: float) -> NeighbourList:
-        """Advance the owned particles p[:n] by dt from `time` (p[n:] is the halo); returns the step's neighbour
-        list (with its skin), valid at r_{n+1}, with the halo's positions and velocities refreshed."""
+        """Advance the owned particles p[:n] by dt from `time` (p[n:] is the halo); returns a neighbour list that
+        holds every pair within the support at r_{n+1} (the step's list with its skin, or the density correction's
+        cut of it), with the halo's positions and velocities refreshed."""
         total = len(p)
         rho0 = self.scene.physics.rho0
         volume = p.mass / rho0
@@ -176,10 +180,24 @@ class Projection:
         self.move_bodies(p, n, time, dt)
         self._exchange_positions(p, p.u, p.w)
         nl = self.cover(nl, anchor, p.x, p.z)
-        if self.scheme.ppe_source == "divergence_free":
-            self.correct_density(p, self.near(nl, p.x, p.z), n, dt, surface, volume, coefficient)
-            nl = self.cover(nl, anchor, p.x, p.z)
-        return nl
+        if self.scheme.ppe_source != "divergence_free":
+            return nl
+        # The correction's cut, CORRECTION_ROOM beyond the support, is the shift's list too: nl covers the
+        # support here (the room may lack pairs, which the correction does not read), and if nl still covers
+        # the corrected positions and no particle moved more than half the room, the cut holds every pair of nl
+        # within the support there.
+        room = min(CORRECTION_ROOM * self.scene.dx, nl.radius - self.support)  # the list's radius bounds the cut
+        near = self.near(nl, p.x, p.z, margin=room)
+        before = (p.x.copy(), p.z.copy())
+        self.correct_density(p, near, n, dt, surface, volume, coefficient)
+        covered = self.cover(nl, anchor, p.x, p.z)
+        return near if covered is nl and self._within_room(p, before, room) else covered
+
+    def _within_room(self, p: Particles, before, room: float) -> bool:
+        """Whether no particle (owned or halo, on any rank) moved more than room / 2 from `before`: a pair within the
+        support now was then within the support plus room at `before`."""
+        excess = largest_excess(p.x, p.z, before[0], before[1], 0.0, np.full(len(p), 0.5 * room))
+        return self.decomposition.max(excess) <= 0.0
 
     def near(self, nl: NeighbourList, x: np.ndarray, z: np.ndarray, margin: float = 0.0) -> NeighbourList:
         """The pairs of the step's list closer than the kernel support (plus `margin`) at (x, z)

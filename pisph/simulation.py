@@ -300,7 +300,7 @@ class Simulation:
 
     # -- stages and checks -----------------------------------------------------------
     def _shift(self, nl: NeighbourList, dt: float) -> None:
-        # nl is the step's list with its skin: for shifting's one loop a cut to the support costs what it saves
+        # nl holds every pair within the support (`Projection.advance`); the loop skips the pairs beyond it
         p, sc, n, scheme = self.particles, self.scene, self.n_owned, self.scheme
         with self.timers.stage("operators"):
             x, z, u, w = shift_particles(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.mass,

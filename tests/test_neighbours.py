@@ -135,3 +135,46 @@ def test_a_particle_beyond_its_own_skin_makes_the_step_search_again():
     d = np.hypot(x - x[mover], p.z - p.z[mover])
     expected = set(np.flatnonzero((d < proj.support) & (np.arange(x.size) != mover)))
     assert set(near.indices[near.offsets[mover]:near.offsets[mover + 1]]) == expected
+
+
+def test_the_list_a_step_hands_on_holds_every_pair_within_the_support_at_its_end():
+    # `Projection.advance` hands the shift the density correction's cut (CORRECTION_ROOM beyond the support at the
+    # positions before the correction) when the correction moved no particle more than half the room, else the
+    # step's list; either must hold every pair within the support at r_{n+1}. The collapsing column moves fast.
+    import pisph
+    from pisph import projection
+
+    sim = pisph.Simulation(pisph.load_case("dam_break", dx=0.146 / 10))
+    seen, cuts = [], []
+    near = sim.projection.near
+
+    def keep(nl, x, z, margin=0.0):  # the last cut with room is the correction's
+        cut = near(nl, x, z, margin)
+        cuts[:] = [cut] if margin > 0.0 else cuts
+        return cut
+
+    sim.projection.near = keep
+
+    def check(nl, dt):
+        p, support = sim.particles, sim.projection.support
+        fresh = within(build_neighbour_list(p.x, p.z, 1.01 * support), p.x, p.z, support)
+        handed = within(nl, p.x, p.z, support)
+        assert handed.offsets.tolist() == fresh.offsets.tolist()
+        for a in range(len(p)):
+            rows = (set(l.indices[l.offsets[a]:l.offsets[a + 1]].tolist()) for l in (handed, fresh))
+            assert next(rows) == next(rows), a
+        seen.append(bool(cuts) and nl is cuts[0])  # the correction's cut, not the step's list
+
+    sim._post_stages.insert(0, check)
+    for _ in range(40):
+        sim.step()
+    assert any(seen)  # the cut was handed on
+    room = projection.CORRECTION_ROOM
+    try:  # no room at all: every step falls back to the step's list, which must hold too
+        projection.CORRECTION_ROOM = 0.0
+        seen.clear()
+        for _ in range(10):
+            sim.step()
+        assert not any(seen)
+    finally:
+        projection.CORRECTION_ROOM = room
