@@ -63,7 +63,7 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
 
     Simpler than the paper in two ways: the normal is not renormalised (Marrone's -B grad C), and
     V_b = m_b / rho0."""
-    from .predicted_pass import predicted_pass  # which makes the umbrella's sums in the step's pass at r*
+    from .predicted_pass import predicted_pass  # which makes the umbrella's sums in the step's density pass
 
     still = np.zeros(x.shape[0])
     return predicted_pass(offsets, indices, x, z, still, still, mass, rho0, kind, h, kernel, n_out, 0.0, True,

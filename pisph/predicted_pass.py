@@ -1,6 +1,7 @@
-"""One pass over the pairs at the predicted positions r*: what the step needs there before its PPE.
+"""One pass over the pairs at the positions of the step's PPE (r*, or the filtered positions: `Projection.density_pass`):
+what the step needs there before its PPE.
 
-- rho*, the summation density of Eq. (16) with the solid lift (`operators.predicted_density`);
+- the summation density of Eq. (16), with the solid lift at r* (`operators.predicted_density`);
 - with `umbrella`, the umbrella test's verdict (`free_surface.open_umbrella`, its sums made here);
 - with `divergence`, div u* in difference form (`operators.velocity_divergence`), for the divergence-free source.
 
