@@ -3,7 +3,7 @@
   predict        u* = u_n + (g + nu lap u_n + f) dt,  r* = r_n + u* dt                  (Eq. 7-9)
   noise filter   u* -= eps (u* - <u*>), <u*> the local linear fit of u*                 (`filter_noise`)
   porous drag    in a porous zone u* -> u*/(1 + dt a), c -> c/(1 + dt a)                 (Eq. 4, `porous_drag.py`)
-  free surface   rho = sum_b m_b W_ab < ratio rho0 (or an open umbrella) -> P = 0, at the PPE's positions (Eq. 16)
+  free surface   rho < ratio rho0 (or an open umbrella) -> P = 0: at the PPE's positions, at r* for Eq. 10's source
   PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt                 (Eq. 10)
   wall condition P_s of every solid particle from the fluid around it                    (`wall_pressure.py`)
   solve          div(c grad P) = S, c = 1/rho0                                           (Eq. 20, `pressure_solve.py`)
@@ -289,7 +289,7 @@ class Projection:
                               self.scheme.ppe_source == "divergence_free")
 
     def free_surface(self, p, rho, umbrella_open, n) -> np.ndarray:
-        """Surface particles of the owned fluid: rho < ratio rho0 at the PPE's positions (section 5.1: rho*), and
+        """Surface particles of the owned fluid: rho < ratio rho0 where `density_pass` takes it (section 5.1: rho*), and
         with the umbrella test also a particle with nothing over it (Marrone et al. 2010; `free_surface.open_umbrella`)."""
         rho0 = self.scene.physics.rho0
         return detect_free_surface(rho, p.kind[:n], rho0, self.scheme.free_surface_ratio) | umbrella_open

@@ -44,7 +44,7 @@ TUNING_DOC = {
     "correction_max_it": "GMRES iterations of the density-correction solve at most; it ends there, converged or not",
     "ksp_max_it": "GMRES iteration limit",
     "amg_reuse": "PPE solves that share one BoomerAMG set-up (`pressure_solve.py`)",
-    "free_surface_ratio": "summation density over rho0 (at the PPE's positions) below which a particle is a surface particle",
+    "free_surface_ratio": "summation density over rho0 (at the PPE's positions; r* for the density-invariant source) below which a particle is a surface particle",
     "density_relaxation": "share of the density error the density-invariant source removes per step (Eq. 10: 1)",
     "noise_damping": "how implicitly particle-scale noise is taken by the filtered positions",
     "shifting_coefficient": "A of the shifting distance D = A h |u| dt",

@@ -146,14 +146,13 @@ def test_the_list_a_step_hands_on_holds_every_pair_within_the_support_at_its_end
 
     sim = pisph.Simulation(pisph.load_case("dam_break", dx=0.146 / 10))
     seen, cuts = [], []
-    near = sim.projection.near
+    correct_density = sim.projection.correct_density
 
-    def keep(nl, x, z, margin=0.0):  # the last cut with room is the correction's
-        cut = near(nl, x, z, margin)
-        cuts[:] = [cut] if margin > 0.0 else cuts
-        return cut
+    def keep(p, nl, *args):  # the list the correction reads is its cut
+        cuts[:] = [nl]
+        return correct_density(p, nl, *args)
 
-    sim.projection.near = keep
+    sim.projection.correct_density = keep
 
     def check(nl, dt):
         p, support = sim.particles, sim.projection.support
@@ -163,7 +162,7 @@ def test_the_list_a_step_hands_on_holds_every_pair_within_the_support_at_its_end
         for a in range(len(p)):
             rows = (set(l.indices[l.offsets[a]:l.offsets[a + 1]].tolist()) for l in (handed, fresh))
             assert next(rows) == next(rows), a
-        seen.append(bool(cuts) and nl is cuts[0])  # the correction's cut, not the step's list
+        seen.append(nl is cuts[0])  # the correction's cut, not the step's list
 
     sim._post_stages.insert(0, check)
     for _ in range(40):
