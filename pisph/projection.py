@@ -49,8 +49,9 @@ from .wall_pressure import extrapolate_wall_pressure, wall_velocity, wall_weight
 
 log = logging.getLogger(__name__)
 _ZERO = np.zeros(1)  # the offset of an update that has none (`fluid_updates.fluid_update`)
-# The density correction's list is cut CORRECTION_ROOM dx beyond the support: the correction moves a particle by
-# far less (c grad Q dt^2, the density error's share of dx), and the list then holds the shift's pairs after it
+# The density correction's list is cut CORRECTION_ROOM dx beyond the support: where the correction moves no particle
+# by more than half of it (c grad Q dt^2, a share of dx like the density error's), the list holds the shift's pairs
+# after it (`Projection.advance`; docs/validation.md, "The cost of a step")
 CORRECTION_ROOM = 0.06
 
 
