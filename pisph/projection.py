@@ -140,19 +140,18 @@ class Projection:
             u_star, w_star, coefficient = self.porous_drag(p, dt, u_star, w_star, coefficient)
         x_star, z_star = p.x + u_star * dt, p.z + w_star * dt
         xg, zg = self._positions(p, near_n, anchor, x_star, z_star, u_star, w_star, dt, n)
-        if self._density_at_star:
-            # rho* takes a solid lift = g dt^2 further in z (`operators.predicted_density`): a solid above a fluid
-            # particle then counts from up to lift beyond the support
-            lift = self.scene.physics.gravity * dt * dt
-            nl = self.cover(nl, anchor, x_star, z_star, margin=lift)
-            near_d, xd, zd = self.near(nl, x_star, z_star, margin=lift), x_star, z_star
-        nl = self.cover(nl, anchor, xg, zg)
-        # the positions' lists are shared where the positions are (the identity tells; a copy would only cost one
-        # more cut)
-        near_g = (near_n if xg is anchor[0] else near_d if self._density_at_star and xg is x_star
-                  else self.near(nl, xg, zg))
-        if not self._density_at_star:
-            lift, near_d, xd, zd = 0.0, near_g, xg, zg
+        # Where the density pass is (`_density_at_star`): at r* it takes a solid lift = g dt^2 further in z
+        # (`operators.predicted_density`), so a solid above a fluid particle counts from up to lift beyond the support.
+        # The lists are shared where the positions are (the identity tells; a copy would only cost one more cut).
+        xd, zd = (x_star, z_star) if self._density_at_star else (xg, zg)
+        lift = self.scene.physics.gravity * dt * dt if self._density_at_star else 0.0
+        nl = self.cover(nl, anchor, xd, zd, margin=lift)
+        near_d = near_n if xd is anchor[0] else self.near(nl, xd, zd, margin=lift)
+        if xg is xd:
+            near_g = near_d
+        else:
+            nl = self.cover(nl, anchor, xg, zg)
+            near_g = near_n if xg is anchor[0] else self.near(nl, xg, zg)
         with self.timers.stage("operators"):
             rho, divergence, umbrella_open = self.density_pass(p, near_d, xd, zd, u_star, w_star, n, lift)
             surface = self.free_surface(p, rho, umbrella_open, n)
