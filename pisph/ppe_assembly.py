@@ -8,7 +8,8 @@ diagonal is positive:
 
 with S_a the source of Eq. (10). What is known of a neighbour is substituted:
 
-- a free-surface neighbour has P = 0, so its column drops out;
+- a neighbour of known pressure (a surface particle under the "dirichlet" surface condition; a film or spray
+  particle) has P = 0, so its column drops out;
 - a wall or dummy neighbour s carries the pressure the wall condition gives it
   (`wall_pressure.py`): P_s = sum_f omega_sf P_f + c_s over its fluid
   neighbours f, so its coefficient spreads over those fluid columns and
@@ -31,8 +32,11 @@ higher than the hydrostatic one at its new height, and the gradient pushes it fu
 uses the neighbours of a only, so the row keeps its pattern; it is not symmetric and may have
 positive off-diagonals (GMRES, not CG).
 
-A surface particle's own row is P_a = 0, and so is the row of a particle
-that sees only walls (its diagonal vanishes once the wall pressure, which
+A surface particle's own row is P_a = 0 under the "dirichlet" surface condition (the paper's). Under the
+"robin" one it puts P = 0 where the water ends, half a spacing beyond the particle along its outward normal:
+P_a + (dx/2) n_a . G_a(P) = 0, G_a the corrected gradient (`_surface_row`; hydrostatic still water then reads
+rho0 g dx/2 on its top row, tests/test_free_surface.py). A known particle's row is P_a = 0, and so is the row of a
+particle that sees only walls (its diagonal vanishes once the wall pressure, which
 then follows its own, is substituted). Duplicate columns are merged and every
 row is sorted by column.
 """
@@ -66,9 +70,9 @@ def _pair(rx, rz, vb, ca, cb, h, kernel, eta2):
 
 
 @njit(cache=True)
-def _wall_spread(offsets, indices, x, z, kind, free_surface, weight_sum, h, kernel):
+def _wall_spread(offsets, indices, x, z, kind, known, weight_sum, h, kernel):
     """spread[q], aligned with the neighbour list: W(r_sf) of solid s's neighbour f = indices[q] when f is a fluid
-    particle of unknown pressure and s has fluid in reach (weight_sum[s] > 0), else 0. The wall pressure
+    particle of unknown pressure (not known[f]) and s has fluid in reach (weight_sum[s] > 0), else 0. The wall pressure
     P_s = sum_f W_sf P_f / weight_sum[s] + c_s spreads a row's solid coefficient over these columns; each
     solid is a neighbour of some fifteen rows, so its weights are evaluated once here, not once a row."""
     spread = np.zeros(indices.shape[0])
@@ -77,11 +81,109 @@ def _wall_spread(offsets, indices, x, z, kind, free_surface, weight_sum, h, kern
             continue
         for q in range(offsets[s], offsets[s + 1]):
             f = indices[q]
-            if kind[f] != FLUID or free_surface[f]:
+            if kind[f] != FLUID or known[f]:
                 continue
             d = math.sqrt((x[s] - x[f]) ** 2 + (z[s] - z[f]) ** 2)
             spread[q] = kernel_value(d, h, kernel)
     return spread
+
+
+@njit(cache=True, inline="always")
+def _add_entry(cols, vals, members, slot, end, f, column, value):
+    """Add value to the row's column of particle f (appended when absent); the row's new length."""
+    at = slot[f]
+    if at >= 0:
+        vals[at] += value
+        return end
+    cols[end] = column
+    vals[end] = value
+    members[end] = f
+    slot[f] = end
+    return end + 1
+
+
+@njit(cache=True, inline="always")
+def _sort_row(cols, vals, end):
+    """Insertion sort of the row's first `end` entries by column."""
+    for q in range(1, end):
+        c = cols[q]
+        v = vals[q]
+        s = q - 1
+        while s >= 0 and cols[s] > c:
+            cols[s + 1] = cols[s]
+            vals[s + 1] = vals[s]
+            s -= 1
+        cols[s + 1] = c
+        vals[s + 1] = v
+
+
+@njit(cache=True, inline="always")
+def _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, row_of, weight_sum, wall_constant,
+                 spread, h, kernel, depth, floor, ox, oz, cols, vals, members, slot):
+    """(length, rhs, made) of surface particle a's row P_a + depth n_a . G_a(P) = 0: P = 0 at depth beyond the
+    particle along its outward normal n_a = -s_a/|s_a|, s_a = sum_b V_b grad_a W_ab (solids included), G_a the
+    corrected gradient L_a sum_b V_b (P_b - P_a) grad_a W_ab (eigenvalues floored at `floor`), a wall's pressure
+    spread over fluid columns as in an interior row. Multiplied by c_a / (depth h), so that its diagonal is of the
+    interior rows' size. made is False (the row is left P_a = 0) where s_a vanishes: no side is open."""
+    first = offsets[a]
+    sx = sz = 0.0
+    m11 = m12 = m22 = 0.0
+    for k in range(first, offsets[a + 1]):
+        b = indices[k]
+        rx = x[a] - x[b]
+        rz = z[a] - z[b]
+        dist = math.sqrt(rx * rx + rz * rz)
+        if dist == 0.0:
+            continue
+        f = volume[b] * kernel_derivative(dist, h, kernel) / dist
+        sx += f * rx
+        sz += f * rz
+        m11 -= f * rx * rx
+        m12 -= f * rx * rz
+        m22 -= f * rz * rz
+    if ox != 0.0 or oz != 0.0:  # the outward direction given
+        sx, sz = -ox, -oz
+    norm = math.sqrt(sx * sx + sz * sz)
+    if norm == 0.0:
+        return 1, 0.0, False
+    nx = -sx / norm
+    nz = -sz / norm
+    l11, l12, l22 = floored_inverse(m11, m12, m22, floor)
+    qx = l11 * nx + l12 * nz  # L_a n_a: n . L grad W = grad W . (L n), L symmetric
+    qz = l12 * nx + l22 * nz
+    scale = coefficient[a] / (depth * h)
+    vals[0] = scale
+    members[0] = a
+    slot[a] = 0
+    end = 1
+    rhs = 0.0
+    for k in range(first, offsets[a + 1]):
+        b = indices[k]
+        rx = x[a] - x[b]
+        rz = z[a] - z[b]
+        dist = math.sqrt(rx * rx + rz * rz)
+        if dist == 0.0:
+            continue
+        dw = kernel_derivative(dist, h, kernel)
+        if dw == 0.0:
+            continue
+        e = scale * depth * volume[b] * dw / dist * (rx * qx + rz * qz)  # the pair's share of depth n . G_a
+        vals[0] -= e
+        if kind[b] == FLUID:
+            if not known[b]:
+                end = _add_entry(cols, vals, members, slot, end, b, row_of[b], e)
+            continue
+        if weight_sum[b] == 0.0:
+            continue
+        rhs -= e * wall_constant[b]
+        for q in range(offsets[b], offsets[b + 1]):
+            wv = spread[q]
+            if wv > 0.0:
+                f = indices[q]
+                end = _add_entry(cols, vals, members, slot, end, f, row_of[f], e * wv / weight_sum[b])
+    for q in range(end):
+        slot[members[q]] = -1
+    return end, rhs, True
 
 
 @njit(cache=True)
@@ -104,18 +206,22 @@ def _row_bound(offsets, indices, kind, unknown_particles):
 
 
 @njit(cache=True)
-def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_surface, row_of, weight_sum, wall_constant,
-                        source, unknown_particles, h, kernel, moment_floor, first_row, index_sample):
+def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_surface, known, row_of, weight_sum,
+                        wall_constant, source, unknown_particles, h, kernel, moment_floor, surface_depth, gradient_floor,
+                        outward_x, outward_z, first_row, index_sample):
     """The PPE rows of this rank (global rows first_row ... first_row + n_rows - 1), written straight
     into PETSc's two blocks: the diagonal block, columns made local, and the off-diagonal block,
     global columns; each (indptr, columns, values), indices in the dtype of `index_sample`, every row
-    sorted by column; the right-hand side; and which rows are P = 0 (a surface particle, or one that sees only
-    walls). With first_row = 0 and every unknown on this rank the
-    diagonal block is the whole matrix in CSR form. (Splitting global CSR rows afterwards cost 5-10 ms
+    sorted by column; the right-hand side; which rows are P = 0 (a known particle, or one that sees only
+    walls); and which are surface rows P_a + surface_depth n_a . grad P_a = 0 (`_surface_row`). With first_row = 0
+    and every unknown on this rank the diagonal block is the whole matrix in CSR form. (Splitting global CSR rows afterwards cost 5-10 ms
     a solve on 2 ranks at 160 K particles.)
 
     volume[b]: V_b = m_b / rho_b; coefficient[b]: c_b of the operator div(c grad P) (1/rho, or
     1/(rho (1 + dt a)) with a point-implicit drag a), so a variable-coefficient PPE needs no new kernel.
+    free_surface[b]: b is a surface particle; known[b]: its pressure is 0 and its column drops out. With
+    surface_depth 0 the two are the same (P = 0 on the surface particles); with surface_depth > 0 a surface
+    particle that is not known has the surface row, its corrected gradient's eigenvalues floored at gradient_floor.
     unknown_particles: local indices of the owned fluid particles, in row order.
     row_of[b]: global row of fluid particle b (owned or halo).
     weight_sum[s], wall_constant[s]: of the wall condition of solid particle s
@@ -142,7 +248,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
     pair_coef = np.empty(widest)
     pair_gx = np.empty(widest)
     pair_gz = np.empty(widest)
-    spread = _wall_spread(offsets, indices, x, z, kind, free_surface, weight_sum, h, kernel)
+    spread = _wall_spread(offsets, indices, x, z, kind, known, weight_sum, h, kernel)
     d_ptr = np.zeros(n_rows + 1, itype)
     o_ptr = np.zeros(n_rows + 1, itype)
     # Both sized for every entry (np.empty: the part left unwritten is address space, mostly never touched).
@@ -152,6 +258,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
     o_val = np.empty(bound)
     rhs = np.zeros(n_rows)
     dirichlet = np.ones(n_rows, np.bool_)
+    surface_rows = np.zeros(n_rows, np.bool_)
     last_row = first_row + n_rows
     d = 0
     o = 0
@@ -160,7 +267,15 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
         cols[0] = row_of[a]
         vals[0] = 1.0
         end = 1
-        if not free_surface[a]:  # (a surface particle's row is P_a = 0)
+        if free_surface[a] and not known[a]:
+            end, rhs[r], made = _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, row_of,
+                                             weight_sum, wall_constant, spread, h, kernel, surface_depth,
+                                             gradient_floor, outward_x[a], outward_z[a], cols, vals, members,
+                                             slot)
+            surface_rows[r] = made
+            dirichlet[r] = not made
+            _sort_row(cols, vals, end)
+        elif not free_surface[a]:  # (a known particle's row is P_a = 0)
             vals[0] = 0.0
             members[0] = a
             slot[a] = 0
@@ -215,7 +330,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                         coef += volume[b] * (mx * (l11 * gx + l12 * gz) + mz * (l12 * gx + l22 * gz))
                     vals[0] += coef
                     if sweep == 0:
-                        if not free_surface[b]:
+                        if not known[b]:
                             cols[end] = row_of[b]
                             vals[end] = -coef
                             members[end] = b
@@ -250,16 +365,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
             else:
                 dirichlet[r] = False
             rhs[r] = rhs_a
-            for q in range(1, end):  # insertion sort of the row by column
-                c = cols[q]
-                v = vals[q]
-                s = q - 1
-                while s >= 0 and cols[s] > c:
-                    cols[s + 1] = cols[s]
-                    vals[s + 1] = vals[s]
-                    s -= 1
-                cols[s + 1] = c
-                vals[s + 1] = v
+            _sort_row(cols, vals, end)
         for q in range(end):  # sorted: columns below first_row, then this rank's, then above
             c = cols[q]
             if first_row <= c < last_row:
@@ -272,7 +378,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                 o += 1
         d_ptr[r + 1] = d
         o_ptr[r + 1] = o
-    return (d_ptr, d_col[:d], d_val[:d]), (o_ptr, o_col[:o], o_val[:o]), rhs, dirichlet
+    return (d_ptr, d_col[:d], d_val[:d]), (o_ptr, o_col[:o], o_val[:o]), rhs, dirichlet, surface_rows
 
 
 @njit(cache=True)

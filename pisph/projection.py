@@ -73,7 +73,9 @@ class Projection:
         self.solve_iterations = 0
         self.rebuilds = 0  # neighbour lists searched again within a step (`cover`)
         self._closed = False  # no free surface this step: pressure fixed at one particle
-        self._rows = None  # the step's PPE unknowns and which rows are P = 0 (`_solve`)
+        self._rows = None  # the step's PPE unknowns, which rows are P = 0 and which are surface rows (`_solve`)
+        # how far beyond a surface particle P = 0 is put (`known_pressure`)
+        self._surface_depth = 0.5 * scene.dx if scheme.surface_condition == "robin" else 0.0
         # the corrected Laplacian uses the corrected gradient's renormalisation, with its floor
         self._moment_floor = scheme.gradient_floor if scheme.laplacian == "corrected" else -1.0
         self._source = (self.density_invariant_source if scheme.ppe_source == "density_invariant"
@@ -163,11 +165,14 @@ class Projection:
         rho, surface = self._local(total, rho, surface)
         with self.timers.stage("operators"):
             spray = unanchored_clusters(near_g.offsets, near_g.indices, xg, zg, p.kind, surface, self.support, n)
-        [surface] = self._local(total, surface[:n] | spray)
+        surface, spray = self._local(total, surface[:n] | spray, spray)
         surface, film = self.films(p, near_g, xg, zg, surface, n)
+        known = self.known_pressure(surface, film, spray)
+        self._outward = self.outward(p, near_g, xg, zg, volume, surface & ~known, n)
         with self.timers.stage("operators"):
             weight_sum, wall_constant = self.wall_condition(p, near_g, xg, zg, surface, film, dt)
-        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, source, weight_sum, wall_constant, p.p, n)
+        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, known, source, weight_sum, wall_constant,
+                               p.p, n)
         if self.interface is not None:
             pressure = self.interface_pressure(p, near_g, xg, zg, pressure, surface, volume, weight_sum, wall_constant,
                                                n)
@@ -276,6 +281,27 @@ class Projection:
             film = surface[:n] & unsupported(nl.offsets, nl.indices, x, z, p.kind, surface, self.support, n)
         [film] = self._local(total, film)
         return surface, film
+
+    def known_pressure(self, surface, film, spray):
+        """The particles whose pressure is 0 and not solved for: every surface particle under the "dirichlet"
+        surface condition (and the one fixed in a closed domain), else the films and the spray (in free fall). The
+        "robin" condition puts P = 0 half a spacing beyond the other surface particles (`ppe_assembly._surface_row`):
+        P = 0 on the particles is P = 0 about dx/2 inside the water, a first-order error that the collapse of a
+        column gains energy from (docs/validation.md#dam_break)."""
+        if self.scheme.surface_condition == "dirichlet" or self._closed:
+            return surface
+        return film | spray
+
+    def outward(self, p, nl, x, z, volume, mask, n):
+        """The outward direction of the surface rows (`ppe_assembly._surface_row`): -grad P of the last step's
+        pressure at (x, z) where mask, the direction of the surface's normal (P is constant along a free surface),
+        also where the surface meets a wall; (0, 0) elsewhere, and where P has no gradient yet, for the kernel's."""
+        if self._surface_depth == 0.0:
+            return _ZERO, _ZERO
+        with self.timers.stage("operators"):
+            gx, gz = operators.corrected_gradient_where(nl.offsets, nl.indices, x, z, p.p, volume, mask, self.h,
+                                                        self.kernel, n, self.scheme.gradient_floor)
+        return -gx, -gz
 
     def density_pass(self, p, nl, x, z, u_star, w_star, n, lift):
         """(rho, div u*, umbrella-open) at (x, z) in one pass over the pairs (`predicted_pass`): the summation
@@ -417,8 +443,8 @@ class Projection:
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
                                                      np.zeros(len(p)), np.zeros(len(p)))
-        unknown, dirichlet = self._rows
-        rhs = np.where(dirichlet, 0.0, -source[unknown])
+        unknown, dirichlet, surface_rows = self._rows
+        rhs = np.where(dirichlet | surface_rows, 0.0, -source[unknown])
         # from the last step's Q (p.q): the density error changes little from step to step, and GMRES starts nearer
         solution, stats = self.solver.solve_again(rhs, p.q[unknown], rtol=self.scheme.correction_rtol,
                                                   iterations=self.scheme.correction_max_it)
@@ -454,10 +480,11 @@ class Projection:
             surface[fluid[np.argmin(p.gid[fluid])]] = True
         return source
 
-    def _solve(self, p, nl, x, z, volume, coefficient, surface, source, weight_sum, wall_constant, guess, n) -> np.ndarray:
+    def _solve(self, p, nl, x, z, volume, coefficient, surface, known, source, weight_sum, wall_constant, guess,
+               n) -> np.ndarray:
         """Assemble and solve the PPE for the owned fluid particles; pressure of the owned and halo
-        fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). The rows and which of them
-        are P = 0 are kept for the density correction (`correct_density`)."""
+        fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). The rows, which of them
+        are P = 0 and which are surface rows are kept for the density correction (`correct_density`)."""
         total = len(p)
         with self.timers.stage("ppe_assembly"):
             unknown = np.flatnonzero(p.kind[:n] == FLUID)
@@ -466,12 +493,12 @@ class Projection:
             row_of[unknown] = offset + np.arange(unknown.size)
         self._exchange(row_of, weight_sum, wall_constant)  # the wall condition of the halo's solids too
         with self.timers.stage("ppe_assembly"):
-            diagonal, off, rhs, dirichlet = assemble_ppe_blocks(nl.offsets, nl.indices, x, z, volume, coefficient,
-                                                                p.kind, surface, row_of, weight_sum, wall_constant,
-                                                                source, unknown, self.h, self.kernel,
-                                                                self._moment_floor, offset, INDEX_SAMPLE)
-        solution, stats = self.solver.solve(diagonal, off, rhs, guess[unknown], fixed=dirichlet)
-        self._rows = (unknown, dirichlet)
+            diagonal, off, rhs, dirichlet, surface_rows = assemble_ppe_blocks(
+                nl.offsets, nl.indices, x, z, volume, coefficient, p.kind, surface, known, row_of, weight_sum,
+                wall_constant, source, unknown, self.h, self.kernel, self._moment_floor, self._surface_depth,
+                self.scheme.gradient_floor, *self._outward, offset, INDEX_SAMPLE)
+        solution, stats = self.solver.solve(diagonal, off, rhs, guess[unknown], fixed=dirichlet | surface_rows)
+        self._rows = (unknown, dirichlet, surface_rows)
         return self._solution(p, unknown, dirichlet, solution, stats)
 
     def _solution(self, p, unknown, dirichlet, solution, stats) -> np.ndarray:

@@ -19,6 +19,9 @@ The choices (`Scheme` fields) and where they act:
   surface test are evaluated: "predicted" r* (the paper), "start" r_n, "filtered" r_n + noise_damping (u* - <u*>) dt,
   <u*> the local linear fit of u* (`projection.Projection.filtered_positions`).
 - `position_update`: "trapezoid" is Eq. (13); "projected" is r_{n+1} = r_n + u_{n+1} dt.
+- `surface_condition`: "dirichlet" is the paper's P = 0 on the surface particles; "robin" puts P = 0 half a
+  spacing beyond them along the outward normal, P_a + (dx/2) n . grad P_a = 0 in the matrix
+  (`ppe_assembly._surface_row`; films and spray keep P = 0).
 - `shifting_coefficient`: None, or the coefficient A of Fickian shifting (Lind et al. 2012; `shifting.py`).
 - `noise_filter`: None, or the share eps of the particle-scale velocity taken off the prediction each step,
   u* -= eps (u* - <u*>), <u*> the local linear fit of u* (`projection.filter_noise`).
@@ -36,6 +39,7 @@ LAPLACIANS = ("standard", "corrected")
 SURFACE_DETECTIONS = ("density", "density_or_umbrella")
 OPERATOR_POSITIONS = ("predicted", "start", "filtered")
 POSITION_UPDATES = ("trapezoid", "projected")
+SURFACE_CONDITIONS = ("dirichlet", "robin")
 
 # Tuning values: name -> (what it is, check). A scheme reads a tuning value when its own value is not None.
 TUNING_DOC = {
@@ -64,6 +68,7 @@ class Scheme:
     surface_detection: str
     operator_positions: str
     position_update: str
+    surface_condition: str
     # tuning values; None: the scheme does not read it
     ksp_rtol: float = 1.0e-8
     ksp_max_it: int = 500
@@ -83,7 +88,8 @@ class Scheme:
                                     ("laplacian", self.laplacian, LAPLACIANS),
                                     ("surface_detection", self.surface_detection, SURFACE_DETECTIONS),
                                     ("operator_positions", self.operator_positions, OPERATOR_POSITIONS),
-                                    ("position_update", self.position_update, POSITION_UPDATES)):
+                                    ("position_update", self.position_update, POSITION_UPDATES),
+                                    ("surface_condition", self.surface_condition, SURFACE_CONDITIONS)):
             if value not in choices:
                 raise SceneError(f"{where}: {key} must be one of {choices}, got {value!r}")
         if (self.density_relaxation is None) != (self.ppe_source != "density_invariant"):
@@ -171,7 +177,8 @@ GUI2015 = Scheme(
     # and the renormalised pressure gradient (the symmetric Eq. 17 lets the top layer fall:
     # tests/test_operators.py). For reproducing the paper; its limits are in docs/validation.md.
     ppe_source="density_invariant", laplacian="standard", gradient_floor=0.4, surface_detection="density",
-    operator_positions="predicted", position_update="trapezoid", density_relaxation=1.0,
+    operator_positions="predicted", position_update="trapezoid", surface_condition="dirichlet",
+    density_relaxation=1.0,
 )
 
 PISPH = Scheme(
@@ -181,7 +188,7 @@ PISPH = Scheme(
     # operators at the filtered positions with the projected update (waves are not damped by the step:
     # tests/test_wave_damping.py), and shifting.
     ppe_source="divergence_free", laplacian="corrected", gradient_floor=0.4, surface_detection="density_or_umbrella",
-    operator_positions="filtered", position_update="projected", noise_damping=2.0,
+    operator_positions="filtered", position_update="projected", surface_condition="robin", noise_damping=2.0,
     shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
     correction_max_it=CORRECTION_MAX_IT,
     # The noise filter takes the kick a step that the compact Laplacian's answer to particle-scale divergence gives,
@@ -198,8 +205,8 @@ IMPACT = Scheme(
     # For violent flows (impact, run-up): the two-step divergence-free projection, a gradient that never
     # amplifies a truncated support (floor 1.0), no shifting (tests/test_dam_break.py).
     ppe_source="divergence_free", laplacian="standard", gradient_floor=1.0, surface_detection="density",
-    operator_positions="predicted", position_update="trapezoid", correction_rtol=CORRECTION_RTOL,
-    correction_max_it=CORRECTION_MAX_IT,
+    operator_positions="predicted", position_update="trapezoid", surface_condition="dirichlet",
+    correction_rtol=CORRECTION_RTOL, correction_max_it=CORRECTION_MAX_IT,
 )
 
 SCHEMES: dict[str, Scheme] = {s.name: s for s in (PISPH, GUI2015, IMPACT)}

@@ -29,10 +29,15 @@ def lattice(n: int, dx: float, jitter: float = 0.0, seed: int = 0) -> tuple[np.n
     return x, z
 
 
-def ppe_rows(*args, moment_floor: float = -1.0):
-    """(indptr, columns, values, rhs): the PPE rows of `assemble_ppe_blocks` when one rank holds every
-    unknown (first_row 0), so the diagonal block is the whole matrix with global columns."""
-    diagonal, off, rhs, _ = assemble_ppe_blocks(*args, moment_floor, 0, np.zeros(0, np.int64))
+def ppe_rows(*args, moment_floor: float = -1.0, surface_depth: float = 0.0, gradient_floor: float = 0.4,
+             outward=None):
+    """(indptr, columns, values, rhs): the PPE rows of `assemble_ppe_blocks` (args: its arguments up to the kernel;
+    outward: the surface rows' (x, z) directions, none given by default) when one rank holds every unknown
+    (first_row 0), so the diagonal block is the whole matrix with global columns."""
+    n = args[2].size
+    outward = (np.zeros(n), np.zeros(n)) if outward is None else outward
+    diagonal, off, rhs, *_ = assemble_ppe_blocks(*args, moment_floor, surface_depth, gradient_floor, *outward, 0,
+                                                 np.zeros(0, np.int64))
     assert off[1].size == 0
     return (*diagonal, rhs)
 

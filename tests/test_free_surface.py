@@ -204,3 +204,19 @@ def test_the_pass_at_the_predicted_positions_equals_its_kernels():
     assert umbrella[top & inner].all() and not umbrella[deep & inner].any()
     off = predicted_pass(nl.offsets, nl.indices, x, z, u, w, mass, RHO0, kind, H, kernel, x.size, lift, False, False)
     assert np.array_equal(off[0], rho) and not off[1].any() and not off[2].any()
+
+
+def test_still_water_under_the_default_scheme_reads_half_a_spacing_of_head_on_its_top_row(tank_scene):
+    # The default scheme's surface row puts P = 0 where the water ends, dx/2 above the top row's centres
+    # (`ppe_assembly._surface_row`): hydrostatic still water then reads rho0 g dx/2 there. The row is exact for a
+    # linear pressure; the bound, 1 % of it on every top-row particle (corners by the walls included), leaves room
+    # for the walls' share of the gradient (measured values in docs/validation.md, "The surface condition").
+    import pisph
+    sim = pisph.Simulation(tank_scene(t_end=0.2))
+    sim.run()
+    f = sim.fields()
+    sim.close()
+    fluid = f["kind"] == FLUID
+    top = fluid & (f["z"] > f["z"][fluid].max() - 0.25 * 0.02)
+    assert top.sum() == 50  # the whole top row, 1 m at dx = 0.02
+    assert np.allclose(f["p"][top], RHO0 * 9.81 * 0.01, rtol=0.01)

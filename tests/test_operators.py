@@ -77,7 +77,7 @@ def test_ppe_rows_give_the_laplacian_of_a_quadratic(kernel):
     rho = np.full(n, RHO0)
     surface = np.zeros(n, np.bool_)
     unknown = np.arange(n)
-    indptr, cols, vals, rhs = ppe_rows(nl.offsets, nl.indices, x, z, mass / rho, 1.0 / rho, kind, surface, unknown,
+    indptr, cols, vals, rhs = ppe_rows(nl.offsets, nl.indices, x, z, mass / rho, 1.0 / rho, kind, surface, surface, unknown,
                                        np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel)
     p = x ** 2 + 2 * z ** 2
     laplacian = -csr_matvec(indptr, cols, vals, p) * RHO0
@@ -94,7 +94,8 @@ def test_ppe_rows_give_the_laplacian_of_a_quadratic(kernel):
 def _rows(x, z, h, nl, mass, kind, kernel, moment_floor):
     n = x.size
     unknown = np.arange(n)
-    return ppe_rows(nl.offsets, nl.indices, x, z, mass / RHO0, np.full(n, 1.0 / RHO0), kind, np.zeros(n, np.bool_), unknown,
+    return ppe_rows(nl.offsets, nl.indices, x, z, mass / RHO0, np.full(n, 1.0 / RHO0), kind, np.zeros(n, np.bool_),
+                    np.zeros(n, np.bool_), unknown,
                     np.zeros(n), np.zeros(n), np.zeros(n), unknown, h, kernel, moment_floor=moment_floor)
 
 

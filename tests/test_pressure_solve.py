@@ -7,7 +7,7 @@ from pisph.kernels import CUBIC_SPLINE
 from pisph.neighbours import build_neighbour_list
 from pisph.particles import FLUID, WALL
 from pisph.ppe_assembly import assemble_ppe_blocks
-from conftest import lattice, ppe_rows
+from conftest import csr_matvec, lattice, ppe_rows
 
 
 def _split(indptr, columns, values, lo, hi):
@@ -23,14 +23,14 @@ def _split(indptr, columns, values, lo, hi):
     return [tuple(np.array(a) for a in block) for block in blocks]
 
 
-@pytest.mark.parametrize("moment_floor", [-1.0, 0.4])
-def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_floor):
+@pytest.mark.parametrize("moment_floor,surface_depth", [(-1.0, 0.0), (0.4, 0.0), (0.4, 0.005)])
+def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_floor, surface_depth):
     # `assemble_ppe_blocks` writes PETSc's two blocks directly; for a rank owning a middle range of rows
     # (off-diagonal columns on both sides) and the first range they must hold exactly the entries of the
     # same rows of the one-rank matrix (all rows, global columns, each row sorted) split entry by entry
     # (`_split`): a row depends only on its particle, not on which rank assembles it.
     # The scene has what changes a row: walls (whose pressure spreads over fluid columns), surface
-    # particles (columns dropped, P = 0 rows) and the corrected Laplacian.
+    # particles (columns dropped, P = 0 rows; or their surface rows, surface_depth > 0) and the corrected Laplacian.
     rng = np.random.default_rng(5)
     dx, h = 0.01, 0.013
     x, z = lattice(20, dx, jitter=0.15, seed=5)
@@ -46,17 +46,23 @@ def test_rows_assembled_into_blocks_equal_the_split_of_the_global_rows(moment_fl
     fluid = np.flatnonzero(kind == FLUID)
     row_of = np.full(n, -1, np.int64)
     row_of[fluid] = np.arange(fluid.size)
-    common = (nl.offsets, nl.indices, x, z, mass / rho, 1.0 / rho, kind, surface, row_of, weight_sum, wall_constant, source)
-    indptr, columns, values, rhs = ppe_rows(*common, fluid, h, CUBIC_SPLINE, moment_floor=moment_floor)
+    known = surface if surface_depth == 0.0 else np.zeros(n, np.bool_)
+    common = (nl.offsets, nl.indices, x, z, mass / rho, 1.0 / rho, kind, surface, known, row_of, weight_sum,
+              wall_constant, source)
+    indptr, columns, values, rhs = ppe_rows(*common, fluid, h, CUBIC_SPLINE, moment_floor=moment_floor,
+                                            surface_depth=surface_depth)
     assert np.all(columns >= 0) and columns.dtype == np.int64
     assert all(np.all(np.diff(columns[indptr[i]:indptr[i + 1]]) > 0) for i in range(fluid.size))
-    assert np.any(values[indptr[:-1]] == 1.0) and np.any(weight_sum > 0)  # surface rows and walls are in it
+    assert np.any(weight_sum > 0)  # walls are in it, and surface rows: P = 0 ones, or wider than a P = 0 row
+    surface_rows = np.diff(indptr)[surface[fluid]]
+    assert np.all(surface_rows == 1) if surface_depth == 0.0 else np.all(surface_rows > 1)
     for first, count in ((97, 120), (0, 150)):
         rows = slice(indptr[first], indptr[first + count])  # these rows of the one-rank matrix, as CSR
         expected = _split(indptr[first:first + count + 1] - indptr[first], columns[rows], values[rows], first,
                           first + count)
-        *blocks, block_rhs, _ = assemble_ppe_blocks(*common, fluid[first:first + count], h, CUBIC_SPLINE, moment_floor,
-                                                 first, np.zeros(0, np.int32))
+        *blocks, block_rhs, _, _ = assemble_ppe_blocks(*common, fluid[first:first + count], h, CUBIC_SPLINE,
+                                                       moment_floor, surface_depth, 0.4, np.zeros(n), np.zeros(n),
+                                                       first, np.zeros(0, np.int32))
         assert np.array_equal(block_rhs, rhs[first:first + count])
         for block, block_expected in zip(blocks, expected):
             assert block[0].dtype == np.int32 and block[1].dtype == np.int32
@@ -224,3 +230,38 @@ def test_a_partial_solve_stops_at_its_iterations_and_leaves_the_next_solve_whole
     whole, stats = solver.solve_again(rhs, np.zeros(n))
     assert stats.iterations > 2 and np.abs(whole - exact).max() < 1e-6 * exact.max()
     solver.destroy()
+
+
+@pytest.mark.parametrize("jitter,given", [(0.0, False), (0.1, True)])
+def test_a_surface_row_puts_a_linear_pressure_to_zero_half_a_spacing_out(jitter, given):
+    # The surface row is P_a + d n_a . G_a(P) = 0 times c_a / (d h), G_a the corrected gradient: exact for a linear
+    # pressure P = P0 + g . r wherever L_a is the plain inverse (gradient_floor 0.1, below the top rows' moment
+    # eigenvalues here), so row a applied to it must give c_a / (d h) (P_a + d n_a . g) to round-off (1e-9 of
+    # the terms). n_a is the given outward direction, or (none given) the kernel's, which on a lattice's top row
+    # away from its ends is e_z.
+    dx, h = 0.01, 0.013
+    depth = 0.5 * dx
+    x, z = lattice(16, dx, jitter=jitter, seed=3)
+    n = x.size
+    kind = np.full(n, FLUID, np.int8)
+    surface = z > 13.5 * dx
+    nl = build_neighbour_list(x, z, 2 * h)
+    mass = np.full(n, 1000.0 * dx * dx)
+    rho = np.full(n, 1000.0)
+    unknown = np.arange(n)
+    rng = np.random.default_rng(7)
+    angle = rng.uniform(0.0, 2.0 * np.pi, n)
+    outward = (np.cos(angle), np.sin(angle)) if given else (np.zeros(n), np.zeros(n))
+    indptr, cols, vals, rhs = ppe_rows(nl.offsets, nl.indices, x, z, mass / rho, 1.0 / rho, kind, surface,
+                                       np.zeros(n, np.bool_), unknown, np.zeros(n), np.zeros(n), np.zeros(n),
+                                       unknown, h, CUBIC_SPLINE, moment_floor=0.1, surface_depth=depth,
+                                       gradient_floor=0.1, outward=outward)
+    gx, gz = 300.0, -9810.0
+    pressure = 50.0 + gx * x + gz * z
+    rows = csr_matvec(indptr, cols, vals, pressure)
+    nx, nz = outward if given else (np.zeros(n), np.ones(n))
+    expected = (1.0 / rho) / (depth * h) * (pressure + depth * (nx * gx + nz * gz))
+    check = surface & ((x > 3 * dx) & (x < 13 * dx) & (z > 14.5 * dx) if not given else True)
+    assert check.sum() >= 10 and np.all(rhs[surface] == 0.0)
+    scale = (1.0 / rho) / (depth * h) * np.abs(pressure)
+    assert np.allclose(rows[check], expected[check], rtol=0.0, atol=1e-9 * scale.max())

@@ -117,9 +117,16 @@ def test_a_floor_off_the_lattice_is_refused():
         build_particles(scene)
 
 
+def _zero_pressure_level(scene):
+    """Where the scene's scheme puts P = 0 in still water: the water level ("robin": dx/2 beyond the top row's
+    centres), or the top row's centres ("dirichlet")."""
+    robin = scene.numerics.surface_condition == "robin"
+    return scene.water_level - (0.0 if robin else 0.5 * scene.dx)
+
+
 def _hydrostatic_error(f, level):
     """Largest |P - rho0 g (z_s - z)| / (rho0 g (z_s - z)) over the fluid deeper than 2 dx, z_s the level
-    of the top row's centres, where the surface rows hold P = 0 (the Dirichlet condition)."""
+    where P = 0 (`_zero_pressure_level`)."""
     fluid = f["kind"] == FLUID
     depth = level - f["z"][fluid]
     expected = 1000.0 * 9.81 * depth
@@ -128,14 +135,14 @@ def _hydrostatic_error(f, level):
 
 
 def test_still_water_over_a_step_and_a_block_stays_hydrostatic_on_one_rank():
-    # cases/step_and_block.toml, 1 s under the default scheme: measured 0.78 % at worst (beside the block),
-    # largest speed 9e-5 m/s; the issue's bound is 1 % of rho0 g depth. The top row (z_s = 0.145 m, dx/2 below
-    # the level) is P = 0, so depth counts from it.
-    sim = pisph.Simulation(pisph.load_case("step_and_block"))
+    # cases/step_and_block.toml, 1 s under the default scheme; the issue's bound is 1 % of rho0 g depth, depth
+    # counted from where the scheme puts P = 0 (the level 0.15 m; measured values in docs/validation.md#step_and_block).
+    scene = pisph.load_case("step_and_block")
+    sim = pisph.Simulation(scene)
     sim.run()
     f = sim.fields()
     sim.close()
-    assert _hydrostatic_error(f, 0.145) < 0.01
+    assert _hydrostatic_error(f, _zero_pressure_level(scene)) < 0.01
     assert np.hypot(f["u"], f["w"])[f["kind"] == FLUID].max() < 1e-3  # 0.1 % of sqrt(g d): at rest
 
 
@@ -145,4 +152,4 @@ def test_still_water_over_a_step_and_a_block_stays_hydrostatic_on_two_ranks(tmp_
     assert result.returncode == 0, result.stderr
     data = dict(np.load(out))
     assert int(data["ranks"]) == 2 and float(data["time"]) == pytest.approx(1.0)
-    assert _hydrostatic_error(data, 0.145) < 0.01
+    assert _hydrostatic_error(data, _zero_pressure_level(pisph.load_case("step_and_block"))) < 0.01
