@@ -3,7 +3,8 @@
   predict        u* = u_n + (g + nu lap u_n + f) dt,  r* = r_n + u* dt                  (Eq. 7-9)
   noise filter   u* -= eps (u* - <u*>), <u*> the local linear fit of u*                 (`filter_noise`)
   porous drag    in a porous zone u* -> u*/(1 + dt a), c -> c/(1 + dt a)                 (Eq. 4, `porous_drag.py`)
-  free surface   rho < ratio rho0 (or an open umbrella) -> P = 0: at the PPE's positions, at r* for Eq. 10's source
+  free surface   rho < ratio rho0 (or an open umbrella) -> P = 0 on the particle, or dx/2 beyond it (`known_pressure`):
+                 at the PPE's positions, at r* for Eq. 10's source
   PPE source     S = alpha (rho0 - rho*)/(rho0 dt^2), or S = div u* / dt                 (Eq. 10)
   wall condition P_s of every solid particle from the fluid around it                    (`wall_pressure.py`)
   solve          div(c grad P) = S, c = 1/rho0                                           (Eq. 20, `pressure_solve.py`)
@@ -165,7 +166,10 @@ class Projection:
         rho, surface = self._local(total, rho, surface)
         with self.timers.stage("operators"):
             spray = unanchored_clusters(near_g.offsets, near_g.indices, xg, zg, p.kind, surface, self.support, n)
-        surface, spray = self._local(total, surface[:n] | spray, spray)
+        if self._surface_depth > 0.0:  # the spray keeps P = 0 (`known_pressure`)
+            surface, spray = self._local(total, surface[:n] | spray, spray)
+        else:
+            [surface] = self._local(total, surface[:n] | spray)
         surface, film = self.films(p, near_g, xg, zg, surface, n)
         known = self.known_pressure(surface, film, spray)
         self._outward = self.outward(p, near_g, xg, zg, volume, surface & ~known, n)

@@ -7,7 +7,7 @@ import pytest
 
 import pisph
 from pisph import SceneError
-from pisph.schemes import DEFAULT_SCHEME
+from pisph.schemes import DEFAULT_SCHEME, scheme_variant
 
 COLUMN = 0.146  # column width a of cases/dam_break.toml
 
@@ -108,6 +108,20 @@ def _runs_to_T8_within(across: int, courant: float, gain: float) -> None:
     assert max(row["max_speed"] for row in sim.history) < 3 * 2 * math.sqrt(2 * g * COLUMN)
     start = sim.initial_diagnostics["potential_energy"]
     assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) < (1 + gain) * start
+
+
+def test_putting_p_zero_beyond_the_surface_particles_takes_the_collapses_gain_away():
+    # P = 0 on the surface particles, about dx/2 inside the water, is a first-order error the collapse gains energy
+    # from (the default scheme, above: 1.5 % at 20 across). The "robin" surface condition puts P = 0 dx/2 beyond
+    # them (`ppe_assembly._surface_row`): measured 1.0018 of the initial energy at 20 across to T = 8
+    # (docs/validation.md, "The surface condition"). Bound 0.5 %, a third of the gain it takes away.
+    g = 9.81
+    scene, sim = _run(dx=COLUMN / 20, t_end=8.0 / math.sqrt(2 * g / COLUMN),
+                      **scheme_variant(DEFAULT_SCHEME, surface_condition="robin"))
+    assert sim.time == pytest.approx(scene.t_end)
+    assert _inside_tank(scene, sim)
+    start = sim.initial_diagnostics["potential_energy"]
+    assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) < 1.005 * start
 
 
 @pytest.mark.parametrize("overrides,key", [

@@ -136,7 +136,7 @@ def _hydrostatic_error(f, level):
 
 def test_still_water_over_a_step_and_a_block_stays_hydrostatic_on_one_rank():
     # cases/step_and_block.toml, 1 s under the default scheme; the bound is 1 % of rho0 g depth, depth
-    # counted from where the scheme puts P = 0 (the level 0.15 m; measured values in docs/validation.md#step_and_block).
+    # counted from where the scheme puts P = 0 (measured values in docs/validation.md#step_and_block).
     scene = pisph.load_case("step_and_block")
     sim = pisph.Simulation(scene)
     sim.run()
