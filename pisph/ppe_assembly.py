@@ -121,10 +121,11 @@ def _sort_row(cols, vals, end):
 def _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, row_of, weight_sum, wall_constant,
                  spread, h, kernel, depth, floor, ox, oz, cols, vals, members, slot):
     """(length, rhs, made) of surface particle a's row P_a + depth n_a . G_a(P) = 0: P = 0 at depth beyond the
-    particle along its outward normal n_a = -s_a/|s_a|, s_a = sum_b V_b grad_a W_ab (solids included), G_a the
+    particle along its outward direction n_a, (ox, oz) normalised where given, else the kernel's -s_a/|s_a|,
+    s_a = sum_b V_b grad_a W_ab (solids included; tilted where a wall stands above the water), G_a the
     corrected gradient L_a sum_b V_b (P_b - P_a) grad_a W_ab (eigenvalues floored at `floor`), a wall's pressure
     spread over fluid columns as in an interior row. Multiplied by c_a / (depth h), so that its diagonal is of the
-    interior rows' size. made is False (the row is left P_a = 0) where s_a vanishes: no side is open."""
+    interior rows' size. made is False (the row is left P_a = 0) where no direction is given and s_a vanishes."""
     first = offsets[a]
     sx = sz = 0.0
     m11 = m12 = m22 = 0.0
