@@ -3,11 +3,11 @@
     .venv/bin/python bench/surface_flips.py [--case breakwater] [--dx 0.01] [--t-end 8.0]
                                             [--json bench/surface_flips.json]
 
-One rank. Each step, the density test (rho* < ratio rho0) and the umbrella test (`free_surface.open_umbrella`)
-are evaluated apart on the step's own positions, and a flag counts as flipped when the particle (by gid) is
+One rank. Each step, the density test (rho < ratio rho0) and the umbrella test (`free_surface.open_umbrella`)
+are read apart where the step takes them (`Projection.density_pass`), and a flag counts as flipped when the particle (by gid) is
 flagged this step and was not the step before, or the reverse. Printed per second of the run: flips a step
 of the union (what the PPE's Dirichlet rows see) and of each test; where the flips are (x in 0.5 m bins,
-z percentiles); the run's AMG set-ups by reason and GMRES iterations a step. The scheme's own surface test
+z percentiles, at r_n); the run's AMG set-ups by reason and GMRES iterations a step. The scheme's own surface test
 decides the run; this only counts. A diagnostic benchmark: it never fails on a number.
 """
 from __future__ import annotations
@@ -26,7 +26,7 @@ sys.path.insert(0, str(HERE.parent))
 
 import pisph  # noqa: E402
 from pisph import projection  # noqa: E402
-from pisph.free_surface import detect_free_surface, open_umbrella  # noqa: E402
+from pisph.free_surface import detect_free_surface  # noqa: E402
 
 
 class FlipCounter:
@@ -41,12 +41,11 @@ class FlipCounter:
     def wrap(self, original):
         counter = self
 
-        def free_surface(proj, p, nl, x_star, z_star, rho_star, n):
-            surface = original(proj, p, nl, x_star, z_star, rho_star, n)
+        def free_surface(proj, p, rho, umbrella_open, n):
+            surface = original(proj, p, rho, umbrella_open, n)
             rho0 = proj.scene.physics.rho0
-            density = detect_free_surface(rho_star, p.kind[:n], rho0, proj.scheme.free_surface_ratio)
-            umbrella = open_umbrella(nl.offsets, nl.indices, x_star, z_star, p.mass, rho0, p.kind, proj.h,
-                                     proj.kernel, n)
+            density = detect_free_surface(rho, p.kind[:n], rho0, proj.scheme.free_surface_ratio)
+            umbrella = np.zeros(n, np.bool_) | umbrella_open  # the scheme's umbrella test (none: all False)
             gid = p.gid[:n]
             flags = {"union": surface[:n], "density": density, "umbrella": umbrella}
             now = {key: set(gid[value].tolist()) for key, value in flags.items()}
@@ -55,7 +54,7 @@ class FlipCounter:
                 counter.rows.append({"time": counter.time, "flagged": len(now["union"]),
                                      **{key: len(now[key] ^ counter.previous[key]) for key in now}})
                 mask = np.isin(gid, np.fromiter(changed, np.int64, len(changed)))
-                counter.where.extend(zip(x_star[:n][mask].tolist(), z_star[:n][mask].tolist()))
+                counter.where.extend(zip(p.x[:n][mask].tolist(), p.z[:n][mask].tolist()))  # at r_n
             counter.previous = now
             return surface
 

@@ -34,7 +34,8 @@ def _state(tmp_path, ranks, steps, *overrides):
     return {k: (v[order] if getattr(v, "ndim", 0) == 1 else v) for k, v in data.items()}
 
 
-def test_two_ranks_equal_one_rank_particle_by_particle(tmp_path):
+@pytest.mark.parametrize("variant", [(), ("variant.surface_condition=robin",)], ids=["dirichlet", "robin"])
+def test_two_ranks_equal_one_rank_particle_by_particle(tmp_path, variant):
     # 200 steps of the dam break (20 across, to t = 0.22 s, just before the wall impact) with
     # ksp_rtol = correction_rtol = 1e-10. The ranks build different AMG hierarchies, so each PPE solve differs
     # from the serial one by up to about rtol x cond(A) relative (1e-9 here), and nothing else
@@ -42,9 +43,10 @@ def test_two_ranks_equal_one_rank_particle_by_particle(tmp_path):
     # speed, 7e-8 of the largest pressure. The bounds below allow 50-100 times that, and stay
     # far below what a wrong halo or a lost particle does (percent-level changes at once). Under `impact`: under
     # `pisph` shifting amplifies the solves' round-off difference by about 1.15 a step, to 0.1 dx after these 200
-    # steps (1e-4 dx without shifting; docs/validation.md#two-ranks).
+    # steps (1e-4 dx without shifting; docs/validation.md#two-ranks). With the "robin" surface condition too: its
+    # surface rows reach across the slab cut, and the spray's flags and the rows' directions come from the halo.
     overrides = ("dx=0.0073", "scheme=impact", "solver.ksp_rtol=1e-10", "solver.correction_rtol=1e-10",
-                 "solver.correction_max_it=500")
+                 "solver.correction_max_it=500", *variant)
     one, two = _state(tmp_path, 1, 200, *overrides), _state(tmp_path, 2, 200, *overrides)
     assert int(two["ranks"]) == 2
     assert np.array_equal(one["gid"], two["gid"])

@@ -1,6 +1,9 @@
 """Run the dam break for N steps on however many ranks mpirun gives, save the state by gid (rank 0).
 
     mpirun -n 2 python tests/mpi/dam_break_state.py STEPS OUT.npz [key=value ...]
+
+A key `variant.CHOICE` puts the scene on a variant of its scheme (`schemes.scheme_variant`), e.g.
+variant.surface_condition=robin.
 """
 import sys
 
@@ -9,9 +12,14 @@ from mpi4py import MPI
 
 import pisph
 from pisph.cli import parse_overrides
+from pisph.schemes import scheme_variant
 
 steps, out = int(sys.argv[1]), sys.argv[2]
-scene = pisph.load_case("dam_break", **parse_overrides(sys.argv[3:]))
+overrides = parse_overrides(sys.argv[3:])
+changes = {key.split(".", 1)[1]: overrides.pop(key) for key in list(overrides) if key.startswith("variant.")}
+if changes:
+    overrides.update(scheme_variant(overrides.get("scheme", pisph.load_case("dam_break").numerics.name), **changes))
+scene = pisph.load_case("dam_break", **overrides)
 sim = pisph.Simulation(scene)
 initial = sim.initial_diagnostics
 migrated = 0
