@@ -172,11 +172,11 @@ class Projection:
             [surface] = self._local(total, surface[:n] | spray)
         surface, film = self.films(p, near_g, xg, zg, surface, n)
         known = self.known_pressure(surface, film, spray)
-        self._outward = self.outward(p, near_g, xg, zg, volume, surface & ~known, n)
+        outward = self.outward(p, near_g, xg, zg, volume, surface & ~known, n)
         with self.timers.stage("operators"):
             weight_sum, wall_constant = self.wall_condition(p, near_g, xg, zg, surface, film, dt)
-        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, known, source, weight_sum, wall_constant,
-                               p.p, n)
+        pressure = self._solve(p, near_g, xg, zg, volume, coefficient, surface, known, outward, source, weight_sum,
+                               wall_constant, p.p, n)
         if self.interface is not None:
             pressure = self.interface_pressure(p, near_g, xg, zg, pressure, surface, volume, weight_sum, wall_constant,
                                                n)
@@ -484,8 +484,8 @@ class Projection:
             surface[fluid[np.argmin(p.gid[fluid])]] = True
         return source
 
-    def _solve(self, p, nl, x, z, volume, coefficient, surface, known, source, weight_sum, wall_constant, guess,
-               n) -> np.ndarray:
+    def _solve(self, p, nl, x, z, volume, coefficient, surface, known, outward, source, weight_sum, wall_constant,
+               guess, n) -> np.ndarray:
         """Assemble and solve the PPE for the owned fluid particles; pressure of the owned and halo
         fluid particles (solid pressures are left at 0, for `extrapolate_wall_pressure`). The rows, which of them
         are P = 0 and which are surface rows are kept for the density correction (`correct_density`)."""
@@ -500,7 +500,7 @@ class Projection:
             diagonal, off, rhs, dirichlet, surface_rows = assemble_ppe_blocks(
                 nl.offsets, nl.indices, x, z, volume, coefficient, p.kind, surface, known, row_of, weight_sum,
                 wall_constant, source, unknown, self.h, self.kernel, self._moment_floor, self._surface_depth,
-                self.scheme.gradient_floor, *self._outward, offset, INDEX_SAMPLE)
+                self.scheme.gradient_floor, *outward, offset, INDEX_SAMPLE)
         solution, stats = self.solver.solve(diagonal, off, rhs, guess[unknown], fixed=dirichlet | surface_rows)
         self._rows = (unknown, dirichlet, surface_rows)
         return self._solution(p, unknown, dirichlet, solution, stats)
