@@ -119,13 +119,14 @@ def _sort_row(cols, vals, end):
 
 @njit(cache=True, inline="always")
 def _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, row_of, weight_sum, wall_constant,
-                 spread, h, kernel, depth, floor, ox, oz, cols, vals, members, slot):
+                 spread, h, kernel, depth, floor, ox, oz, cols, vals, members, slot, pair_dw):
     """(length, rhs, made) of surface particle a's row P_a + depth n_a . G_a(P) = 0: P = 0 at depth beyond the
     particle along its outward direction n_a, (ox, oz) normalised where given, else the kernel's -s_a/|s_a|,
     s_a = sum_b V_b grad_a W_ab (solids included; tilted where a wall stands above the water), G_a the
     corrected gradient L_a sum_b V_b (P_b - P_a) grad_a W_ab (eigenvalues floored at `floor`), a wall's pressure
     spread over fluid columns as in an interior row. Multiplied by c_a / (depth h), so that its diagonal is of the
-    interior rows' size. made is False (the row is left P_a = 0) where no direction is given and s_a vanishes."""
+    interior rows' size. made is False (the row is left P_a = 0) where no direction is given and s_a vanishes.
+    pair_dw: work array, the pairs' dW/dr (0 for a itself), evaluated once for both passes."""
     first = offsets[a]
     sx = sz = 0.0
     m11 = m12 = m22 = 0.0
@@ -134,9 +135,11 @@ def _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, ro
         rx = x[a] - x[b]
         rz = z[a] - z[b]
         dist = math.sqrt(rx * rx + rz * rz)
-        if dist == 0.0:
+        dw = kernel_derivative(dist, h, kernel) if dist > 0.0 else 0.0
+        pair_dw[k - first] = dw
+        if dw == 0.0:
             continue
-        f = volume[b] * kernel_derivative(dist, h, kernel) / dist
+        f = volume[b] * dw / dist
         sx += f * rx
         sz += f * rz
         m11 -= f * rx * rx
@@ -159,15 +162,13 @@ def _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, ro
     end = 1
     rhs = 0.0
     for k in range(first, offsets[a + 1]):
+        dw = pair_dw[k - first]
+        if dw == 0.0:
+            continue
         b = indices[k]
         rx = x[a] - x[b]
         rz = z[a] - z[b]
         dist = math.sqrt(rx * rx + rz * rz)
-        if dist == 0.0:
-            continue
-        dw = kernel_derivative(dist, h, kernel)
-        if dw == 0.0:
-            continue
         e = scale * depth * volume[b] * dw / dist * (rx * qx + rz * qz)  # the pair's share of depth n . G_a
         vals[0] -= e
         if kind[b] == FLUID:
@@ -272,7 +273,7 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
             end, rhs[r], made = _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, row_of,
                                              weight_sum, wall_constant, spread, h, kernel, surface_depth,
                                              gradient_floor, outward_x[a], outward_z[a], cols, vals, members,
-                                             slot)
+                                             slot, pair_dw)
             surface_rows[r] = made
             dirichlet[r] = not made
             _sort_row(cols, vals, end)

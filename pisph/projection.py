@@ -292,7 +292,7 @@ class Projection:
         "robin" condition puts P = 0 half a spacing beyond the other surface particles (`ppe_assembly._surface_row`):
         P = 0 on the particles is P = 0 about dx/2 inside the water, a first-order error that the collapse of a
         column gains energy from (docs/validation.md, "The surface condition")."""
-        if self.scheme.surface_condition == "dirichlet" or self._closed:
+        if self._surface_depth == 0.0 or self._closed:  # "dirichlet"
             return surface
         return film | spray
 
