@@ -173,3 +173,40 @@ def unsupported(offsets, indices, x, z, kind, surface, radius, n_out):
                 break
         out[a] = not supported
     return out
+
+
+
+def truncated_lattice_density(h: float, dx: float, kernel: int) -> np.ndarray:
+    """The summation density of a square lattice of spacing dx cut by a free surface, over that of the whole
+    lattice: entry k for a particle k rows below the top row (entry 0 the top row), up to the first row the cut
+    leaves whole (entry 1.0)."""
+    from .kernels import SUPPORT_RADIUS, kernel_value
+    reach = int(math.ceil(SUPPORT_RADIUS * h / dx))
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1), indexing="ij")
+    w = np.array([kernel_value(dx * math.hypot(a, b), h, kernel) for a, b in zip(i.ravel(), j.ravel())])
+    w = w.reshape(i.shape)
+    whole = w.sum()
+    return np.array([w[:, :reach + 1 + k].sum() / whole for k in range(reach + 1)])
+
+
+@njit(cache=True)
+def skin_density(offsets, indices, x, z, kind, surface, table, dx, n_out):
+    """rho_ref / rho0 of the fluid particles a < n_out: the truncated lattice's density (`truncated_lattice_density`)
+    at the particle's distance from the nearest surface particle (itself: 0), linear between the lattice's rows; 1
+    with no surface particle in the list."""
+    out = np.ones(n_out)
+    last = table.shape[0] - 1
+    for a in range(n_out):
+        if kind[a] != FLUID:
+            continue
+        nearest = 0.0 if surface[a] else math.inf
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            if surface[b]:
+                nearest = min(nearest, (x[a] - x[b]) ** 2 + (z[a] - z[b]) ** 2)
+        rows = math.sqrt(nearest) / dx
+        if rows < last:
+            below = int(rows)
+            share = rows - below
+            out[a] = (1.0 - share) * table[below] + share * table[below + 1]
+    return out

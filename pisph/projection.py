@@ -34,7 +34,8 @@ import numpy as np
 
 from . import operators
 from .fluid_updates import fluid_update, fluid_update_in_place, largest_excess, particle_skins
-from .free_surface import detect_free_surface, unanchored_clusters, unsupported
+from .free_surface import (detect_free_surface, skin_density, truncated_lattice_density, unanchored_clusters,
+                           unsupported)
 from .kernels import SUPPORT_RADIUS, kernel_id
 from .neighbours import NeighbourList, block_spread, build_neighbour_list, within
 from .geometry import open_region
@@ -74,6 +75,7 @@ class Projection:
         self.solve_iterations = 0
         self.rebuilds = 0  # neighbour lists searched again within a step (`cover`)
         self._closed = False  # no free surface this step: pressure fixed at one particle
+        self._skin_table = truncated_lattice_density(self.h, scene.dx, self.kernel)  # `correct_density`
         self._rows = None  # the step's PPE unknowns, which rows are P = 0 and which are surface rows (`_solve`)
         # how far beyond a surface particle P = 0 is put (`known_pressure`)
         self._surface_depth = 0.5 * scene.dx if scheme.surface_condition == "robin" else 0.0
@@ -441,7 +443,12 @@ class Projection:
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
                                                   self.kernel, n, 0.0)
-            source = (rho0 - rho_new) / (rho0 * dt * dt)
+            # In the skin under a surface the summation density is short of rho0 by the kernel's truncation, not by
+            # an expansion: there the reference is the truncated lattice's (`free_surface.skin_density`). With rho0,
+            # the correction draws the top rows of still water down (tests/test_free_surface.py).
+            reference = rho0 * skin_density(nl.offsets, nl.indices, p.x, p.z, p.kind, surface, self._skin_table,
+                                            self.scene.dx, n)
+            source = (reference - rho_new) / (rho0 * dt * dt)
             if self._closed:
                 source = self._compatible(source, p, n, surface)
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,

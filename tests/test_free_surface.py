@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from pisph.free_surface import detect_free_surface, open_umbrella, unanchored_clusters
+from pisph.free_surface import (detect_free_surface, open_umbrella, skin_density, truncated_lattice_density,
+                                unanchored_clusters)
 from pisph.kernels import kernel_id
 from pisph.neighbours import build_neighbour_list
 from pisph.operators import predicted_density
@@ -221,3 +222,44 @@ def test_still_water_reads_half_a_spacing_of_head_on_its_top_row_with_the_robin_
     top = fluid & (f["z"] > f["z"][fluid].max() - 0.25 * 0.02)
     assert top.sum() == 50  # the whole top row, 1 m at dx = 0.02
     assert np.allclose(f["p"][top], RHO0 * 9.81 * 0.01, rtol=0.01)
+
+
+def test_still_waters_top_rows_stay_at_their_lattice_places(tank_scene):
+    # The skin under the surface reads a summation density short of rho0 by the kernel's truncation; the density
+    # correction takes the truncated lattice's density as its reference there (`free_surface.skin_density`). With
+    # rho0 it drew the top rows down, the top row by 0.023 dx in 1 s (docs/validation.md, "The surface condition");
+    # measured now: 2e-4 dx. Bound 0.005 dx, a fifth of that sinking, on each of the top four rows.
+    import pisph
+    sim = pisph.Simulation(tank_scene(t_end=1.0))
+    sim.run()
+    f = sim.fields()
+    sim.close()
+    fluid = f["kind"] == FLUID
+    for k in range(4):
+        lattice = 0.49 - 0.02 * k
+        row = fluid & (np.abs(f["z"] - lattice) < 0.25 * 0.02)
+        assert row.sum() == 50
+        assert abs(f["z"][row].mean() - lattice) < 0.005 * 0.02
+
+
+@pytest.mark.parametrize("h_factor", [1.3, 1.8])
+def test_the_skins_reference_is_the_cut_lattices_summation_density(h_factor):
+    # A square lattice cut by a surface over its top row: its summation density, row by row below the top, is what
+    # `skin_density` takes as the density correction's reference, so the correction sees no density error in a still
+    # lattice's skin. Columns far from the block's sides; exact to round-off (1e-12).
+    h = h_factor * DX
+    gx, gz = np.meshgrid(np.arange(30) * DX, np.arange(12) * DX)
+    x, z = gx.ravel(), gz.ravel()
+    kind = np.full(x.size, FLUID, np.int8)
+    surface = np.isclose(z, z.max())
+    nl = build_neighbour_list(x, z, 2.0 * h)
+    mass = np.full(x.size, RHO0 * DX * DX)
+    rho = predicted_density(nl.offsets, nl.indices, x, z, mass, kind, h, kernel_id("cubic_spline"), x.size, 0.0)
+    reference = skin_density(nl.offsets, nl.indices, x, z, kind, surface,
+                             truncated_lattice_density(h, DX, kernel_id("cubic_spline")), DX, x.size)
+    middle = np.abs(x - 0.145) < 0.06
+    interior = middle & (z < 0.05) & (z > 0.03)  # whole supports: the lattice's own density
+    skin = middle & (z > 0.11 - 2.0 * h)
+    assert reference[interior] == pytest.approx(1.0)
+    assert reference[skin].min() < 0.8  # the top row's truncation is in it
+    assert np.allclose(reference[skin] * rho[interior].mean(), rho[skin], rtol=1e-12)
