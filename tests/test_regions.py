@@ -124,6 +124,9 @@ def _zero_pressure_level(scene):
     return scene.water_level - (0.0 if robin else 0.5 * scene.dx)
 
 
+HYDROSTATIC = 0.002  # the bound of the step-and-block tests below
+
+
 def _hydrostatic_error(f, level):
     """Largest |P - rho0 g (z_s - z)| / (rho0 g (z_s - z)) over the fluid deeper than 2 dx, z_s the level
     where P = 0 (`_zero_pressure_level`)."""
@@ -135,14 +138,15 @@ def _hydrostatic_error(f, level):
 
 
 def test_still_water_over_a_step_and_a_block_stays_hydrostatic_on_one_rank():
-    # cases/step_and_block.toml, 1 s under the default scheme; the issue's bound is 1 % of rho0 g depth, depth
-    # counted from where the scheme puts P = 0 (measured values in docs/validation.md#step_and_block).
+    # cases/step_and_block.toml, 1 s under the default scheme; depth counted from where the scheme puts P = 0. The
+    # issue asks for 1 % of rho0 g depth; measured 0.01 % (docs/validation.md#step_and_block). Bound 0.2 %, a quarter
+    # of the 0.78 % the top rows' sinking gave before the density correction's skin reference.
     scene = pisph.load_case("step_and_block")
     sim = pisph.Simulation(scene)
     sim.run()
     f = sim.fields()
     sim.close()
-    assert _hydrostatic_error(f, _zero_pressure_level(scene)) < 0.01
+    assert _hydrostatic_error(f, _zero_pressure_level(scene)) < HYDROSTATIC
     assert np.hypot(f["u"], f["w"])[f["kind"] == FLUID].max() < 1e-3  # 0.1 % of sqrt(g d): at rest
 
 
@@ -152,4 +156,4 @@ def test_still_water_over_a_step_and_a_block_stays_hydrostatic_on_two_ranks(tmp_
     assert result.returncode == 0, result.stderr
     data = dict(np.load(out))
     assert int(data["ranks"]) == 2 and float(data["time"]) == pytest.approx(1.0)
-    assert _hydrostatic_error(data, _zero_pressure_level(pisph.load_case("step_and_block"))) < 0.01
+    assert _hydrostatic_error(data, _zero_pressure_level(pisph.load_case("step_and_block"))) < HYDROSTATIC
