@@ -21,10 +21,9 @@ The choices (`Scheme` fields) and where they act:
 - `position_update`: "trapezoid" is Eq. (13); "projected" is r_{n+1} = r_n + u_{n+1} dt.
 - `surface_condition`: "dirichlet" is the paper's P = 0 on the surface particles; "robin" puts P = 0 half a
   spacing beyond them along the outward normal, P_a + (dx/2) n . grad P_a = 0 in the matrix
-  (`ppe_assembly._surface_row`; films and spray keep P = 0). "robin" takes the collapse's energy gain away
-  (tests/test_dam_break.py) but no registered scheme has it yet: under `pisph` it also takes away a growth of
-  waves that the shifting's damping of them had hidden, and the porous bed and the large solitary wave then
-  decay faster than their references (docs/validation.md, "The surface condition").
+  (`ppe_assembly._surface_row`; films and spray keep P = 0). P = 0 on the particles is P = 0 dx/2 inside the
+  water, a first-order error the collapse of a column gains energy from and waves grow by; "robin" takes both
+  away (tests/test_dam_break.py; docs/validation.md, "The surface condition").
 - `shifting_coefficient`: None, or the coefficient A of Fickian shifting (Lind et al. 2012; `shifting.py`).
 - `noise_filter`: None, or the share eps of the particle-scale velocity taken off the prediction each step,
   u* -= eps (u* - <u*>), <u*> the local linear fit of u* (`projection.filter_noise`).
@@ -189,9 +188,10 @@ PISPH = Scheme(
     # pisph's default: the two-step divergence-free projection with the corrected Laplacian (disordered water
     # stays calm: tests/test_disorder.py), the umbrella surface test (large crests: tests/test_free_surface.py),
     # operators at the filtered positions with the projected update (waves are not damped by the step:
-    # tests/test_wave_damping.py), and shifting.
+    # tests/test_wave_damping.py), P = 0 where the water ends (the collapse gains no energy:
+    # tests/test_dam_break.py), and shifting.
     ppe_source="divergence_free", laplacian="corrected", gradient_floor=0.4, surface_detection="density_or_umbrella",
-    operator_positions="filtered", position_update="projected", surface_condition="dirichlet", noise_damping=2.0,
+    operator_positions="filtered", position_update="projected", surface_condition="robin", noise_damping=2.0,
     shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
     correction_max_it=CORRECTION_MAX_IT,
     # The noise filter takes the kick a step that the compact Laplacian's answer to particle-scale divergence gives,

@@ -85,10 +85,10 @@ def test_the_default_scheme_runs_the_dam_break_through_the_impact_and_the_run_up
     # 20 across to T = t sqrt(2 g / a) = 8, past the wall impact (T ~ 3) and the run-up. Before films on walls fell
     # freely and shifting kept off walls (`free_surface.unsupported`, `shifting.py`), the `pisph` scheme blew up
     # here at T = 5.1 (a particle at 66 m/s, single particles sliding up the side walls). Bounds: the largest speed
-    # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 5.7 m/s, the run-up jet); the energy
-    # within 3 % of the initial (measured peak 1.017 at T = 2.1, while the column collapses, a gain that halves
-    # with dx; the issue asks for no gain at all, which is not met: docs/validation.md#dam_break).
-    _runs_to_T8_within(20, 0.2, 0.03)
+    # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 4.6 m/s, the run-up jet); the energy
+    # within 0.5 % of the initial (measured peak 1.0012 at T = 2.0, while the column collapses; with P = 0 on the
+    # surface particles 1.013, below: docs/validation.md, "The surface condition").
+    _runs_to_T8_within(20, 0.2, 0.005)
 
 
 @pytest.mark.slow  # 1900 steps, about 1.5 minutes
@@ -110,18 +110,19 @@ def _runs_to_T8_within(across: int, courant: float, gain: float) -> None:
     assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) < (1 + gain) * start
 
 
-def test_putting_p_zero_beyond_the_surface_particles_takes_the_collapses_gain_away():
-    # P = 0 on the surface particles, about dx/2 inside the water, is a first-order error the collapse gains energy
-    # from (the default scheme, above: 1.5 % at 20 across). The "robin" surface condition puts P = 0 dx/2 beyond
-    # them (`ppe_assembly._surface_row`): measured 1.0018 of the initial energy at 20 across to T = 8
-    # (docs/validation.md, "The surface condition"). Bound 0.5 %, a third of the gain it takes away.
+def test_p_zero_on_the_surface_particles_is_what_the_collapse_gains_energy_from():
+    # The default scheme's "robin" surface condition puts P = 0 where the water ends, dx/2 beyond the surface
+    # particles (`ppe_assembly._surface_row`). P = 0 on the particles themselves ("dirichlet"), about dx/2 inside the
+    # water, is a first-order error the collapse gains energy from: measured 1.0133 of the initial energy at 20
+    # across to T = 8 (docs/validation.md, "The surface condition"). It must exceed the default's bound above (0.5 %),
+    # or that bound no longer tells the two apart.
     g = 9.81
     scene, sim = _run(dx=COLUMN / 20, t_end=8.0 / math.sqrt(2 * g / COLUMN),
-                      **scheme_variant(DEFAULT_SCHEME, surface_condition="robin"))
+                      **scheme_variant(DEFAULT_SCHEME, surface_condition="dirichlet"))
     assert sim.time == pytest.approx(scene.t_end)
     assert _inside_tank(scene, sim)
     start = sim.initial_diagnostics["potential_energy"]
-    assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) < 1.005 * start
+    assert max(row["kinetic_energy"] + row["potential_energy"] for row in sim.history) > 1.005 * start
 
 
 @pytest.mark.parametrize("overrides,key", [

@@ -207,14 +207,16 @@ def test_the_pass_at_the_predicted_positions_equals_its_kernels():
     assert np.array_equal(off[0], rho) and not off[1].any() and not off[2].any()
 
 
-def test_still_water_reads_half_a_spacing_of_head_on_its_top_row_with_the_robin_surface_condition(tank_scene):
-    # The "robin" surface row puts P = 0 where the water ends, dx/2 above the top row's centres
+def test_still_water_reads_half_a_spacing_of_head_on_its_top_row(tank_scene):
+    # The default scheme's "robin" surface row puts P = 0 where the water ends, dx/2 above the top row's centres
     # (`ppe_assembly._surface_row`): hydrostatic still water then reads rho0 g dx/2 there. The row is exact for a
     # linear pressure; the bound, 1 % of it on every top-row particle (corners by the walls included), leaves room
     # for the walls' share of the gradient (measured values in docs/validation.md, "The surface condition").
     import pisph
-    from pisph.schemes import scheme_variant
-    sim = pisph.Simulation(tank_scene(t_end=0.2, **scheme_variant("pisph", surface_condition="robin")))
+    from pisph.schemes import DEFAULT_SCHEME
+    scene = tank_scene(t_end=0.2)
+    assert scene.numerics.name == DEFAULT_SCHEME
+    sim = pisph.Simulation(scene)
     sim.run()
     f = sim.fields()
     sim.close()
