@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from .jit import njit
+from .kernels import SUPPORT_RADIUS, kernel_value
 from .operators import symmetric_eigenvalues
 from .particles import FLUID
 
@@ -175,12 +176,10 @@ def unsupported(offsets, indices, x, z, kind, surface, radius, n_out):
     return out
 
 
-
 def truncated_lattice_density(h: float, dx: float, kernel: int) -> np.ndarray:
     """The summation density of a square lattice of spacing dx cut by a free surface, over that of the whole
     lattice: entry k for a particle k rows below the top row (entry 0 the top row), up to the first row the cut
     leaves whole (entry 1.0)."""
-    from .kernels import SUPPORT_RADIUS, kernel_value
     reach = int(math.ceil(SUPPORT_RADIUS * h / dx))
     i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1), indexing="ij")
     w = np.array([kernel_value(dx * math.hypot(a, b), h, kernel) for a, b in zip(i.ravel(), j.ravel())])

@@ -12,7 +12,8 @@
   correct        u_{n+1} = u* - c grad(P) dt                                              (Eq. 11-12)
   move           r_{n+1} = r_n + (u_{n+1} + u_n) dt / 2, or r_n + u_{n+1} dt              (Eq. 13)
   bodies         the piston and the absorbing wall to r_{n+1} with the fluid                (`move_bodies`)
-  density        (divergence-free schemes) a second solve moves the particles back to rho0 (Hu & Adams 2007)
+  density        (divergence-free schemes) a second solve moves the particles back to rho0 (Hu & Adams 2007), to
+                 the cut lattice's summation density in the skin under a surface (`free_surface.skin_density`)
 
 Which variant of each stage runs is the scene's scheme (`schemes.py`), fixed at construction. The PPE and
 the gradient take the particle volume V = m/rho0 and the coefficient c as separate arrays, so a

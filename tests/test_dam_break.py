@@ -94,9 +94,10 @@ def test_the_default_scheme_runs_the_dam_break_through_the_impact_and_the_run_up
 @pytest.mark.slow  # 1900 steps, about 1.5 minutes
 def test_the_default_scheme_holds_the_dam_breaks_energy_at_small_steps():
     # Courant 0.1: the gain made a step after the impact (the PPE's particle-scale kicks) piled up to 2.6-3.9 times
-    # the initial energy, or a blow-up, before the noise filter (`Projection.filter_noise`); measured with it: peak
-    # 1.016 at T = 2.0 (the collapse), 0.89 left at T = 8. Bound 2.5 %: the collapse's gain, 1.5 times the measured.
-    _runs_to_T8_within(20, 0.1, 0.025)
+    # the initial energy, or a blow-up, before the noise filter (`Projection.filter_noise`); measured with it and P = 0
+    # where the water ends: peak 1.0036 at T = 2.05 (the collapse), 0.87 left at T = 8. Bound 0.6 %: the collapse's
+    # gain, 1.5 times the measured (bench/dam_break_energy.py --courant 0.1).
+    _runs_to_T8_within(20, 0.1, 0.006)
 
 
 def _runs_to_T8_within(across: int, courant: float, gain: float) -> None:
@@ -138,8 +139,9 @@ def test_dam_break_outside_the_stable_range_is_refused(overrides, key):
 def test_dam_break_at_40_across_loses_energy_and_keeps_volume():
     # 40 particles across, 1 s (T = 11.5), one rank: the flow only dissipates, so
     # kinetic + potential energy must not rise above its start by more than the 1 % that the
-    # energy of a still, settling lattice moves by (measured peak under `pisph`: E/E0 = 1.009 at T = 2.0, the
-    # collapse's gain, a first-order error that halves with dx; under `impact` 0.996 at T = 2.8).
+    # energy of a still, settling lattice moves by (measured peak under `pisph`: E/E0 = 1.0007 at T = 1.94, the
+    # collapse; with P = 0 on the surface particles 1.0067, a first-order error that halves with dx; under `impact`
+    # 0.996 at T = 2.8).
     scene, sim = _run(dx=COLUMN / 40)
     assert _inside_tank(scene, sim)
     start = sim.initial_diagnostics["potential_energy"]
