@@ -50,8 +50,10 @@ def solitary(tmp_path_factory):
     return run
 
 
-# Measured with the case's settings (divergence-free source, corrected Laplacian, density-or-umbrella free
-# surface, filtered PPE positions, projected update, shifting, noise filter; 1 rank, 2026-12-21, commit 440e486):
+# Under P = 0 where the water ends (`pisph`'s "robin" surface condition, 2026-12-22, commit 7358dbb): A/d = 0.2,
+# Boussinesq, 1.009 A at 5 d and 0.983 A at 25 d, speed 0.991 sqrt(g (d + A)); A/d = 0.45, Grimshaw, 0.989 A and
+# 0.973 A, speed 0.987 (docs/validation.md#solitary_flat). Before, with P = 0 on the surface particles, whose growth
+# of waves hid the shifting's damping of them (the case's other settings the same; 1 rank, 2026-12-21, commit 440e486):
 # A/d = 0.45, Grimshaw's trajectory: the gauges read 0.990 / 0.997 / 0.999 / 0.998 / 0.997 A from 5 to 25 d, speed
 # 0.995 sqrt(g (d + A)) (Grimshaw's own celerity is 0.996); the Boussinesq trajectory 1.014 / 1.003 / 0.984 / 0.974 /
 # 0.968 A, speed 0.980 (2026-12-13: 1.020 / 0.994 / 0.977 / 0.959 / 0.942 A, speed 0.972; Grimshaw's 1.010 / 0.998 /
