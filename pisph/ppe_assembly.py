@@ -103,6 +103,19 @@ def _add_entry(cols, vals, members, slot, end, f, column, value):
 
 
 @njit(cache=True, inline="always")
+def _add_wall(cols, vals, members, slot, end, s, value, offsets, indices, spread, weight_sum, row_of):
+    """Add value P_s to the row, P_s = sum_f W_sf P_f / weight_sum[s] + c_s the wall pressure of solid s: value
+    W_sf / weight_sum[s] on the column of each fluid neighbour f of unknown pressure (`_wall_spread`); the row's
+    new length (c_s goes to the right-hand side, in the caller)."""
+    for q in range(offsets[s], offsets[s + 1]):
+        wv = spread[q]
+        if wv > 0.0:
+            f = indices[q]
+            end = _add_entry(cols, vals, members, slot, end, f, row_of[f], value * wv / weight_sum[s])
+    return end
+
+
+@njit(cache=True, inline="always")
 def _sort_row(cols, vals, end):
     """Insertion sort of the row's first `end` entries by column."""
     for q in range(1, end):
@@ -178,11 +191,7 @@ def _surface_row(a, offsets, indices, x, z, volume, coefficient, kind, known, ro
         if weight_sum[b] == 0.0:
             continue
         rhs -= e * wall_constant[b]
-        for q in range(offsets[b], offsets[b + 1]):
-            wv = spread[q]
-            if wv > 0.0:
-                f = indices[q]
-                end = _add_entry(cols, vals, members, slot, end, f, row_of[f], e * wv / weight_sum[b])
+        end = _add_wall(cols, vals, members, slot, end, b, e, offsets, indices, spread, weight_sum, row_of)
     for q in range(end):
         slot[members[q]] = -1
     return end, rhs, True
@@ -342,20 +351,8 @@ def assemble_ppe_blocks(offsets, indices, x, z, volume, coefficient, kind, free_
                     if weight_sum[b] == 0.0:
                         continue
                     rhs_a += coef * wall_constant[b]
-                    for q in range(offsets[b], offsets[b + 1]):
-                        wv = spread[q]
-                        if wv > 0.0:
-                            f = indices[q]
-                            value = -coef * wv / weight_sum[b]
-                            at = slot[f]
-                            if at >= 0:
-                                vals[at] += value
-                            else:
-                                cols[end] = row_of[f]
-                                vals[end] = value
-                                members[end] = f
-                                slot[f] = end
-                                end += 1
+                    end = _add_wall(cols, vals, members, slot, end, b, -coef, offsets, indices, spread, weight_sum,
+                                    row_of)
             for q in range(end):
                 slot[members[q]] = -1
             if vals[0] <= 1e-6 * scale:
