@@ -446,9 +446,10 @@ class Projection:
                                                   self.kernel, n, 0.0)
             # In the skin under a surface the summation density is short of rho0 by the kernel's truncation, not by
             # an expansion: there the reference is the truncated lattice's (`free_surface.skin_density`). With rho0,
-            # the correction draws the top rows of still water down (tests/test_free_surface.py).
-            reference = rho0 * skin_density(nl.offsets, nl.indices, p.x, p.z, p.kind, surface, self._skin_table,
-                                            self.scene.dx, n)
+            # the correction draws the top rows of still water down (tests/test_free_surface.py). A closed domain
+            # has no skin.
+            reference = rho0 if self._closed else rho0 * skin_density(nl.offsets, nl.indices, p.x, p.z, p.kind,
+                                                                      surface, self._skin_table, self.scene.dx, n)
             source = (reference - rho_new) / (rho0 * dt * dt)
             if self._closed:
                 source = self._compatible(source, p, n, surface)

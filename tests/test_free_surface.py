@@ -244,6 +244,27 @@ def test_still_waters_top_rows_stay_at_their_lattice_places(tank_scene):
         assert abs(f["z"][row].mean() - lattice) < 0.005 * 0.02
 
 
+def test_a_closed_boxs_pinned_particle_is_no_skin():
+    # A closed domain fixes its pressure at one particle, flagged as a surface particle (`Projection._compatible`);
+    # it is no surface, and the density correction keeps rho0 as the reference round it. With the skin's reference
+    # there the pin in the corner of a box of still water under a lid moved 0.13 dx in 1 s; measured now: 3.5e-6 dx.
+    # Bound 1e-3 dx on every particle, a hundredth of that drift.
+    import pisph
+    dx = 0.01
+    scene = pisph.Scene.from_dict({"name": "box", "dx": dx, "t_end": 1.0, "scheme": "pisph",
+                                   "tank": {"length": 0.2, "height": 0.1, "lid": True},
+                                   "fluid": [{"x_min": 0.0, "x_max": 0.2, "z_min": 0.0, "z_max": 0.1}]})
+    sim = pisph.Simulation(scene)
+    start = sim.fields()
+    sim.run()
+    end = sim.fields()
+    sim.close()
+    a, b = np.argsort(start["gid"]), np.argsort(end["gid"])
+    fluid = start["kind"][a] == FLUID
+    moved = np.hypot(end["x"][b] - start["x"][a], end["z"][b] - start["z"][a])[fluid]
+    assert moved.max() < 1e-3 * dx
+
+
 @pytest.mark.parametrize("h_factor", [1.3, 1.8])
 def test_the_skins_reference_is_the_cut_lattices_summation_density(h_factor):
     # A square lattice cut by a surface over its top row: its summation density, row by row below the top, is what
