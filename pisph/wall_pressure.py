@@ -15,8 +15,7 @@ pressure stays linear into the wall. A particle running into the wall meets
 the pressure that stops it within the step. The term is signed on purpose:
 counting approach only (max(v_f, 0)) rectifies the velocity noise next to a
 wall into a push of order noise/dt, which fed energy into a dam break
-(measured: +2 % of the initial energy by t = 0.1 s at courant 0.05, against
--1.3 % with the signed term). The same weights enter the PPE rows (`ppe_assembly.py`), so the
+(docs/validation.md#dam_break, "The wall term"). The same weights enter the PPE rows (`ppe_assembly.py`), so the
 condition holds for the solved pressure, not only after it.
 A solid particle with no fluid within its support has P = 0.
 """
