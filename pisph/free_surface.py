@@ -49,9 +49,8 @@ def open_umbrella(offsets, indices, x, z, mass, rho0, kind, h, kernel, n_out):
     of the corrected gradient, the identity for a full support whatever the arrangement) is at most
     UMBRELLA_EIGENVALUE; only those particles are scanned. Particles with a wall or dummy particle in
     their support are left to the density test: scanned, the surface next to a stopped piston
-    (d/10) flickered and its noise grew from 1e-3 to 6e-2 m/s rms in 4 s (tests/test_flume.py's
-    8 m flume then lost a particle through the piston at 6.1 s); with the density test alone it
-    stays at 1e-3. n = -grad C / |grad C|, C = sum_b V_b W_ab,
+    flickered and its noise grew until tests/test_flume.py's 8 m flume lost a particle through the
+    piston (docs/validation.md#solitary_flat). n = -grad C / |grad C|, C = sum_b V_b W_ab,
     is the outward normal, T = r_a + h n. A neighbour b is in the region if |r_ab| >= sqrt(2) h and
     |r_b - T| < h, or |r_ab| < sqrt(2) h and |tau . (r_b - T)| + |n . (r_b - T)| < h (tau normal
     to n): a cone of 90 degrees over a, reaching 2 h (the kernel support).

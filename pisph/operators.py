@@ -119,8 +119,8 @@ def floored_inverse(m11, m12, m22, floor):
 
     A 2x2 matrix function is f(M) = alpha I + beta M with beta = (f(l1) - f(l2)) / (l1 - l2) and
     alpha = f(l1) - beta l1. Eigenvectors of a nearly diagonal M are round-off (the formula
-    (m12, l1 - m11) cancels): computing L from them gave single surface particles of still water
-    kicks of 1e-4 m/s that differed from rank count to rank count.
+    (m12, l1 - m11) cancels): computing L from them kicked single surface particles of still water, differently
+    from rank count to rank count (docs/validation.md#still_water).
     """
     l1, l2 = symmetric_eigenvalues(m11, m12, m22)
     if l2 >= floor:  # plain inverse

@@ -23,8 +23,8 @@ With `solver.laplacian = "corrected"` (moment_floor >= 0) every pair coefficient
 L_a the renormalisation of the corrected pressure gradient (`operators.pressure_gradient_corrected`,
 its eigenvalues floored at moment_floor). The row is then sum_b k_ab (P_a - P_b) - rho_a m_a . G_a(P),
 G_a the corrected gradient, which vanishes for a linear pressure on any particle arrangement where
-L_a is the plain inverse (no eigenvalue below the floor: 0.4 keeps a 0.2 dx-jittered interior exact;
-a floor of 1.0 leaves 5-8 % of Eq. (20)'s error there). Eq. (20) does not vanish: its error is
+L_a is the plain inverse (no eigenvalue below the floor: 0.4 keeps a 0.2 dx-jittered interior exact, a
+floor of 1.0 does not; docs/validation.md#schemes-pisphschemespy). Eq. (20) does not vanish: its error is
 k_ab r_ab . grad P, first order in the disorder. Under gravity that error is what makes disordered
 still water unstable: a particle displaced upwards is given its neighbours' mean pressure,
 higher than the hydrostatic one at its new height, and the gradient pushes it further

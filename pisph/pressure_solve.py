@@ -25,8 +25,8 @@ INDEX_SAMPLE = np.zeros(0, PETSc.IntType)
 # Every BoomerAMG option we rely on, set explicitly (hypre defaults change between versions).
 # HMIS coarsening + ext+i interpolation with P_max 4 is hypre's recommended set for 2-D/3-D
 # Poisson-like problems in parallel; strong threshold 0.25 suits 2-D. The ext+i interpolation is built in
-# hypre's matrix-matrix form ("ext+i-mm"): a set-up about 30 % cheaper than the row-by-row form, for 2-3 % more
-# GMRES iterations in the breakwater and the dam breaks (bench/amg_options.py; docs/validation.md).
+# hypre's matrix-matrix form ("ext+i-mm"): a cheaper set-up than the row-by-row form for a few more GMRES
+# iterations (bench/amg_options.py; docs/validation.md#the-pressure-solve-pisphpressure_solvepy).
 HYPRE_DEFAULTS = {
     "pc_hypre_type": "boomeramg",
     "pc_hypre_boomeramg_cycle_type": "V",
@@ -150,8 +150,8 @@ class PressureSolver:
         `rtol`: this solve's relative tolerance, if not the solver's.
         PETSc takes the arrays as they are (MatCreateMPIAIJWithSplitArrays; on one rank
         MatCreateSeqAIJWithArrays, the diagonal block alone) and uses them in place, renumbering the off-diagonal columns: they are kept with the
-        matrix and must never be reused. (Inserting the rows one by one cost 15 % of the step at
-        40 K particles on 2 ranks; splitting global rows afterwards 5-10 ms per solve at 160 K.)"""
+        matrix and must never be reused. (Inserting the rows one by one, or splitting global rows afterwards, cost
+        far more: docs/validation.md#the-pressure-solve-pisphpressure_solvepy.)"""
         n_local = rhs.shape[0]
         # every rank takes the same decisions below (PETSc's reset and hypre's set-up are collective)
         resized = self._any(self.matrix is None or self.matrix.getLocalSize()[0] != n_local)

@@ -438,8 +438,8 @@ class Projection:
         kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
         rows are the step's PPE matrix with the wall constants 0 (`PressureSolver.solve_again`): the matrix at the
         PPE's positions, which differ from r_{n+1} by the step's particle-scale displacement: against a second assembly
-        at r_{n+1}, 2 % more density error in the dam break, within the spread of its runs, and the flume's measures
-        unchanged (docs/validation.md#the-pressure-solve)."""
+        at r_{n+1}, a little more density error in the dam break, within the spread of its runs, and the flume's
+        measures unchanged (docs/validation.md#the-pressure-solve)."""
         rho0 = self.scene.physics.rho0
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
