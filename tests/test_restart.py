@@ -11,10 +11,10 @@ import pytest
 
 from test_parallel import ENV, ROOT, _mpirun
 
-# t_end: long enough past the first checkpoint (0.2 s) that the run is still going when it is killed a second
-# later (at 0.5 s a faster machine finished it within that second)
+# t_end: long enough past the first checkpoint (0.2 s) that the run is still going when it is killed 0.3 s (wall) later
+# (with t_end = 1.0 and a second, this machine finished the run before the kill: 1 s of it in 1.1 s of wall)
 # both solves of a step to 1e-8 (`test_two_rank_checkpoint_restarted_on_one_rank`)
-CASE = ("solitary_flat", "t_end=1.0", "dx=0.01", "solver.ksp_rtol=1e-8", "solver.correction_rtol=1e-8",
+CASE = ("solitary_flat", "t_end=1.5", "dx=0.01", "solver.ksp_rtol=1e-8", "solver.correction_rtol=1e-8",
         "solver.correction_max_it=500", "output.checkpoint_interval=0.2", "output.interval=0.1")
 
 
@@ -32,10 +32,32 @@ def _killed_after_checkpoint(directory):
     while not (directory / "checkpoint.h5").is_file():
         assert run.poll() is None and time.time() < deadline, "no checkpoint before the run ended"
         time.sleep(0.1)
-    time.sleep(1.0)  # let it run on past the checkpoint: the restart must drop what came after
-    os.killpg(run.pid, signal.SIGKILL)
+    time.sleep(0.3)  # let it run on past the checkpoint: the restart must drop what came after
+    _kill_session(run.pid)
     run.wait(timeout=30)
     assert not (directory / "summary.json").is_file()
+
+
+def _kill_session(session: int) -> None:
+    """SIGKILL every process of the session and wait until none is left. Open MPI puts each rank in a process group
+    of its own, so killing mpirun's group left the ranks running, holding particles.h5's lock against the restart."""
+    deadline = time.time() + 30
+    while True:
+        left = []
+        for entry in os.listdir("/proc"):
+            try:
+                if not entry.isdigit() or os.getsid(int(entry)) != session:
+                    continue
+                with open(f"/proc/{entry}/stat") as stat:
+                    if stat.read().rsplit(")", 1)[1].split()[0] == "Z":  # gone, not yet reaped
+                        continue
+                left.append(int(entry))
+                os.kill(int(entry), signal.SIGKILL)
+            except (ProcessLookupError, PermissionError, FileNotFoundError):
+                pass
+        if not left or time.time() > deadline:
+            return
+        time.sleep(0.05)
 
 
 @pytest.fixture(scope="module")
