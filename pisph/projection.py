@@ -432,10 +432,10 @@ class Projection:
                 body.move(p, n, time, dt)
 
     def correct_density(self, p: Particles, nl: NeighbourList, n: int, dt: float, surface, volume, coefficient):
-        """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho0 - rho_{n+1})/(rho0
-        dt^2), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's correction_rtol or for correction_max_it GMRES iterations
-        (a partial solve: the next step's correction takes what it leaves). The density error then costs no
-        kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
+        """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho_ref - rho_{n+1})/(rho0
+        dt^2) (times skin_correction in the skin under a surface), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's
+        correction_rtol or for correction_max_it GMRES iterations (a partial solve: the next step's correction takes
+        what it leaves). The density error then costs no kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
         rows are the step's PPE matrix with the wall constants 0 (`PressureSolver.solve_again`): the matrix at the
         PPE's positions, which differ from r_{n+1} by the step's particle-scale displacement: against a second assembly
         at r_{n+1}, a little more density error in the dam break, within the spread of its runs, and the flume's
@@ -451,7 +451,13 @@ class Projection:
             reference = rho0 if self._closed else rho0 * skin_density(nl.offsets, nl.indices, p.x, p.z, p.kind,
                                                                       surface, self._skin_table, self.scene.dx, n)
             source = (reference - rho_new) / (rho0 * dt * dt)
-            if self._closed:
+            if not self._closed:
+                # The skin's reference is a flat cut lattice's, an estimate where the surface bends or the particles
+                # are disordered: there the correction takes the share skin_correction of the error a step, and the
+                # motion that the estimate's error drives each step, which the next projection answered with work
+                # that lifted the collapse above its initial energy (tests/test_dam_break.py), is that much smaller.
+                source = np.where(reference < rho0, self.scheme.skin_correction * source, source)
+            else:
                 source = self._compatible(source, p, n, surface)
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,

@@ -180,6 +180,7 @@ class Solver:
     shifting_coefficient: float | None = None
     shifting_max_fraction: float | None = None
     noise_filter: float | None = None
+    skin_correction: float | None = None
 
     def overrides(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if getattr(self, f.name) is not None}

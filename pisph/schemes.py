@@ -27,6 +27,9 @@ The choices (`Scheme` fields) and where they act:
 - `shifting_coefficient`: None, or the coefficient A of Fickian shifting (Lind et al. 2012; `shifting.py`).
 - `noise_filter`: None, or the share eps of the particle-scale velocity taken off the prediction each step,
   u* -= eps (u* - <u*>), <u*> the local linear fit of u* (`projection.filter_noise`).
+- `skin_correction` (divergence-free schemes): the share of the density error that the density correction takes each
+  step in the skin under a free surface, where its reference is the cut lattice's density
+  (`projection.correct_density`).
 """
 from __future__ import annotations
 
@@ -56,6 +59,7 @@ TUNING_DOC = {
     "shifting_coefficient": "A of the shifting distance D = A h |u| dt",
     "shifting_max_fraction": "largest shift, as a fraction of dx",
     "noise_filter": "share of the velocity's departure from its local linear fit taken off the prediction each step",
+    "skin_correction": "share of the density error in the skin under a free surface the density correction takes each step",
 }
 
 
@@ -83,6 +87,7 @@ class Scheme:
     shifting_coefficient: float | None = None
     shifting_max_fraction: float | None = None
     noise_filter: float | None = None
+    skin_correction: float | None = None
 
     def __post_init__(self) -> None:
         where = f"scheme {self.name!r}"
@@ -100,6 +105,8 @@ class Scheme:
             raise SceneError(f"{where}: correction_rtol goes with ppe_source = 'divergence_free' (and only there)")
         if (self.correction_max_it is None) != (self.ppe_source != "divergence_free"):
             raise SceneError(f"{where}: correction_max_it goes with ppe_source = 'divergence_free' (and only there)")
+        if (self.skin_correction is None) != (self.ppe_source != "divergence_free"):
+            raise SceneError(f"{where}: skin_correction goes with ppe_source = 'divergence_free' (and only there)")
         if (self.noise_damping is None) != (self.operator_positions != "filtered"):
             raise SceneError(f"{where}: noise_damping goes with operator_positions = 'filtered' (and only there)")
         if self.operator_positions != "predicted" and self.position_update != "projected":
@@ -159,6 +166,8 @@ def _check_tuning(scheme: Scheme, where: str) -> None:
         _check_range(scheme.shifting_max_fraction, 0.0, 1.0, f"{where}shifting_max_fraction", open_low=True)
     if scheme.noise_filter is not None:
         _check_range(scheme.noise_filter, 0.0, 0.5, f"{where}noise_filter")
+    if scheme.skin_correction is not None:
+        _check_range(scheme.skin_correction, 0.0, 1.0, f"{where}skin_correction", open_low=True)
 
 
 # The density correction removes the density error of the step, and what a partial solve leaves of it the next
@@ -195,8 +204,9 @@ PISPH = Scheme(
     shifting_coefficient=2.0, shifting_max_fraction=0.2, correction_rtol=CORRECTION_RTOL,
     correction_max_it=CORRECTION_MAX_IT,
     # The noise filter takes the kick a step that the compact Laplacian's answer to particle-scale divergence gives,
-    # which the dam break otherwise piles up past its initial energy at small steps (tests/test_dam_break.py).
-    noise_filter=0.05,
+    # which the dam break otherwise piles up past its initial energy at small steps; with half the skin's density
+    # error corrected a step, the collapse never rises above its initial energy (tests/test_dam_break.py).
+    noise_filter=0.1, skin_correction=0.5,
     # The PPE to 1e-5: the density correction takes what the solve leaves of the density error, so a tighter
     # tolerance buys nothing measurable on the flume, the breakwater or the porous bed (bench/flume_reflection.py,
     # tests/test_flume.py::test_two_equivalent_runs_agree_behind_the_wave; docs/validation.md#the-pressure-solve).
@@ -209,7 +219,7 @@ IMPACT = Scheme(
     # amplifies a truncated support (floor 1.0), no shifting (tests/test_dam_break.py).
     ppe_source="divergence_free", laplacian="standard", gradient_floor=1.0, surface_detection="density",
     operator_positions="predicted", position_update="trapezoid", surface_condition="dirichlet",
-    correction_rtol=CORRECTION_RTOL, correction_max_it=CORRECTION_MAX_IT,
+    correction_rtol=CORRECTION_RTOL, correction_max_it=CORRECTION_MAX_IT, skin_correction=1.0,
 )
 
 SCHEMES: dict[str, Scheme] = {s.name: s for s in (PISPH, GUI2015, IMPACT)}

@@ -13,8 +13,8 @@ from pisph.schemes import scheme_variant  # noqa: F401 - the tests import it fro
 # Eq. (20) and the density surface test, no noise filter: what solitary_flat ran before it took the
 # divergence-free pair.
 DENSITY_INVARIANT = scheme_variant("pisph", ppe_source="density_invariant", laplacian="standard",
-                                   surface_detection="density", density_relaxation=1.0, correction_rtol=None, correction_max_it=None,
-                                   noise_filter=None)
+                                   surface_detection="density", density_relaxation=1.0, correction_rtol=None,
+                                   correction_max_it=None, skin_correction=None, noise_filter=None)
 
 
 def lattice(n: int, dx: float, jitter: float = 0.0, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -86,18 +86,20 @@ def test_the_default_scheme_runs_the_dam_break_through_the_impact_and_the_run_up
     # freely and shifting kept off walls (`free_surface.unsupported`, `shifting.py`), the `pisph` scheme blew up
     # here at T = 5.1 (a particle at 66 m/s, single particles sliding up the side walls). Bounds: the largest speed
     # within 3 times Ritter's front speed 2 sqrt(2 g a) = 3.4 m/s (measured 4.6 m/s, the run-up jet); the energy
-    # within 0.5 % of the initial (measured peak 1.0012 at T = 2.0, while the column collapses; with P = 0 on the
-    # surface particles 1.013, below: docs/validation.md, "The surface condition").
-    _runs_to_T8_within(20, 0.2, 0.005)
+    # never above the initial, the criterion (measured peak 0.9991 at T = 0.07; the step sequence alone moves
+    # it by a few 1e-4; before the skin's half correction and the filter at 0.1, 1.0012 at T = 2.0, while the column
+    # collapses: docs/validation.md, "The collapse's last gain").
+    _runs_to_T8_within(20, 0.2, 0.0)
 
 
 @pytest.mark.slow  # 1900 steps, about 1.5 minutes
 def test_the_default_scheme_holds_the_dam_breaks_energy_at_small_steps():
     # Courant 0.1: the gain made a step after the impact (the PPE's particle-scale kicks) piled up to 2.6-3.9 times
-    # the initial energy, or a blow-up, before the noise filter (`Projection.filter_noise`); measured with it and P = 0
-    # where the water ends: peak 1.0036 at T = 2.05 (the collapse), 0.87 left at T = 8. Bound 0.6 %: the collapse's
-    # gain, 1.5 times the measured (bench/dam_break_energy.py --courant 0.1).
-    _runs_to_T8_within(20, 0.1, 0.006)
+    # the initial energy, or a blow-up, before the noise filter (`Projection.filter_noise`); with it at 0.05 and P = 0
+    # where the water ends the collapse still rose to 1.0036 at T = 2.05. Measured with the filter at 0.1 and half the
+    # skin's density error corrected a step: peak 0.9998 at T = 0.04, 0.83 left at T = 8
+    # (bench/dam_break_energy.py --courant 0.1). Bound: never above the initial, the criterion.
+    _runs_to_T8_within(20, 0.1, 0.0)
 
 
 def _runs_to_T8_within(across: int, courant: float, gain: float) -> None:
@@ -115,8 +117,8 @@ def test_p_zero_on_the_surface_particles_is_what_the_collapse_gains_energy_from(
     # The default scheme's "robin" surface condition puts P = 0 where the water ends, dx/2 beyond the surface
     # particles (`ppe_assembly._surface_row`). P = 0 on the particles themselves ("dirichlet"), about dx/2 inside the
     # water, is a first-order error the collapse gains energy from: measured 1.0133 of the initial energy at 20
-    # across to T = 8 (docs/validation.md, "The surface condition"). It must exceed the default's bound above (0.5 %),
-    # or that bound no longer tells the two apart.
+    # across to T = 8 with the noise filter at 0.05 (docs/validation.md, "The surface condition"). Bound 0.5 % above
+    # the initial, where the default stays below it.
     g = 9.81
     scene, sim = _run(dx=COLUMN / 20, t_end=8.0 / math.sqrt(2 * g / COLUMN),
                       **scheme_variant(DEFAULT_SCHEME, surface_condition="dirichlet"))
@@ -139,9 +141,10 @@ def test_dam_break_outside_the_stable_range_is_refused(overrides, key):
 def test_dam_break_at_40_across_loses_energy_and_keeps_volume():
     # 40 particles across, 1 s (T = 11.5), one rank: the flow only dissipates, so
     # kinetic + potential energy must not rise above its start by more than the 1 % that the
-    # energy of a still, settling lattice moves by (measured peak under `pisph`: E/E0 = 1.0007 at T = 1.94, the
-    # collapse; with P = 0 on the surface particles 1.0067, a first-order error that halves with dx; under `impact`
-    # 0.996 at T = 2.8).
+    # energy of a still, settling lattice moves by (measured peak under `pisph`, bench/dam_break_energy.py --across 40:
+    # E/E0 = 0.9998 at T = 1.93, the collapse; 1.0007 with the noise filter at 0.05 and the skin's density error
+    # corrected whole; with P = 0 on the surface particles 1.0067, a first-order error that halves with dx; under
+    # `impact` 0.996 at T = 2.8).
     scene, sim = _run(dx=COLUMN / 40)
     assert _inside_tank(scene, sim)
     start = sim.initial_diagnostics["potential_energy"]

@@ -57,15 +57,17 @@ def test_no_surface_mode_grows_with_the_flume_scheme_at_the_papers_kernel_width(
     assert surface_growth(_modes({}, h_factor=1.3, courant=courant)) < 2e-3
 
 
-@pytest.mark.parametrize("half", [scheme_variant("pisph", laplacian="standard"),
+@pytest.mark.parametrize("half", [scheme_variant("pisph", laplacian="standard", noise_filter=None),
                                   scheme_variant("pisph", ppe_source="density_invariant", density_relaxation=1.0,
-                                                 correction_rtol=None, correction_max_it=None)],
+                                                 correction_rtol=None, correction_max_it=None, skin_correction=None,
+                                                 noise_filter=None)],
                          ids=["divergence_free_with_eq20", "density_invariant_corrected"])
 @pytest.mark.slow  # a validation of the paper's scheme (10-30 s): the default suite keeps under 10 minutes
 def test_it_takes_both_the_source_and_the_laplacian(half):
     # Either change alone leaves a growing surface mode at h = 1.3 dx (measured 1.56 % per step,
     # oscillating, for the divergence-free source with Eq. 20; 1.82 %, monotone, for the density-invariant
-    # source with the corrected Laplacian). Bound 0.5 %: 3 times below both.
+    # source with the corrected Laplacian). Bound 0.5 %: 3 times below both. Without the noise filter, as measured
+    # (2026-12-13, before the filter): the test is of the source and the Laplacian; the filter damps such modes too.
     assert surface_growth(_modes(half, h_factor=1.3)) > 5e-3
 
 
