@@ -435,11 +435,12 @@ class Projection:
         """Second solve of the two-step projection (Hu & Adams 2007): div(c grad Q) = (rho_ref - rho_{n+1})/(rho0
         dt^2) (times skin_correction in the skin under a surface), r_{n+1} -= c grad(Q) dt^2, solved to the scheme's
         correction_rtol or for correction_max_it GMRES iterations (a partial solve: the next step's correction takes
-        what it leaves). The density error then costs no kinetic energy. Zero-gradient walls: the correction moves particles, it carries no gravity or impact, so its
-        rows are the step's PPE matrix with the wall constants 0 (`PressureSolver.solve_again`): the matrix at the
-        PPE's positions, which differ from r_{n+1} by the step's particle-scale displacement: against a second assembly
-        at r_{n+1}, a little more density error in the dam break, within the spread of its runs, and the flume's
-        measures unchanged (docs/validation.md#the-pressure-solve)."""
+        what it leaves). The density error then costs no kinetic energy. Zero-gradient walls: the correction moves
+        particles, it carries no gravity or impact, so its rows are the step's PPE matrix with the wall constants 0
+        (`PressureSolver.solve_again`): the matrix at the PPE's positions, which differ from r_{n+1} by the step's
+        particle-scale displacement: against a second assembly at r_{n+1}, a little more density error in the dam
+        break, within the spread of its runs, and the flume's measures unchanged
+        (docs/validation.md#the-pressure-solve)."""
         rho0 = self.scene.physics.rho0
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
@@ -453,9 +454,9 @@ class Projection:
             source = (reference - rho_new) / (rho0 * dt * dt)
             if not self._closed:
                 # The skin's reference is a flat cut lattice's, an estimate where the surface bends or the particles
-                # are disordered: there the correction takes the share skin_correction of the error a step, and the
-                # motion that the estimate's error drives each step, which the next projection answered with work
-                # that lifted the collapse above its initial energy (tests/test_dam_break.py), is that much smaller.
+                # are disordered. Taken whole each step, its error became motion that the next projection answered
+                # with work: the collapse rose above its initial energy (tests/test_dam_break.py). So the skin takes
+                # the share skin_correction of its error a step.
                 source = np.where(reference < rho0, self.scheme.skin_correction * source, source)
             else:
                 source = self._compatible(source, p, n, surface)

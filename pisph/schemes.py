@@ -59,7 +59,7 @@ TUNING_DOC = {
     "shifting_coefficient": "A of the shifting distance D = A h |u| dt",
     "shifting_max_fraction": "largest shift, as a fraction of dx",
     "noise_filter": "share of the velocity's departure from its local linear fit taken off the prediction each step",
-    "skin_correction": "share of the density error in the skin under a free surface the density correction takes each step",
+    "skin_correction": "share of the skin's density error (under a free surface) the density correction takes a step",
 }
 
 

@@ -40,6 +40,9 @@ def _data(**changes):
     ({"scheme": "impact", "solver": {"correction_max_it": 0}}, "solver.correction_max_it: must be a positive integer"),
     ({"scheme": "impact", "solver": {"noise_filter": 0.1}}, "solver.noise_filter: scheme 'impact' does not use it"),
     ({"scheme": "pisph", "solver": {"noise_filter": 0.9}}, "solver.noise_filter: must be in [0.0, 0.5]"),
+    ({"scheme": "gui2015", "solver": {"skin_correction": 0.5}},
+     "solver.skin_correction: scheme 'gui2015' does not use it"),
+    ({"scheme": "pisph", "solver": {"skin_correction": 0.0}}, "solver.skin_correction: must be in (0.0, 1.0]"),
     ({"scheme": {"name": "mine", "ppe_source": "divergence_free"}}, "scheme.laplacian: missing value"),
     ({"t_end": "long"}, "t_end: must be a number"),
 ])
