@@ -50,20 +50,9 @@ def solitary(tmp_path_factory):
     return run
 
 
-# Under P = 0 where the water ends (`pisph`'s "robin" surface condition, 2026-12-22, commit 7358dbb): A/d = 0.2,
-# Boussinesq, 1.009 A at 5 d and 0.983 A at 25 d, speed 0.991 sqrt(g (d + A)); A/d = 0.45, Grimshaw, 0.989 A and
-# 0.973 A, speed 0.987 (docs/validation.md#solitary_flat). Before, with P = 0 on the surface particles, whose growth
-# of waves hid the shifting's damping of them (the case's other settings the same; 1 rank, 2026-12-21, commit 440e486):
-# A/d = 0.45, Grimshaw's trajectory: the gauges read 0.990 / 0.997 / 0.999 / 0.998 / 0.997 A from 5 to 25 d, speed
-# 0.995 sqrt(g (d + A)) (Grimshaw's own celerity is 0.996); the Boussinesq trajectory 1.014 / 1.003 / 0.984 / 0.974 /
-# 0.968 A, speed 0.980 (2026-12-13: 1.020 / 0.994 / 0.977 / 0.959 / 0.942 A, speed 0.972; Grimshaw's 1.010 / 0.998 /
-# 0.989 / 0.981 / 0.971 A, speed 0.989). The piston's Boussinesq stroke carries the volume of the Boussinesq sech^2,
-# 2 A / k (measured: the wave holds it to 0.5 %); Rayleigh's first-order wave of height A, closer to the exact one
-# (wider), holds sqrt(1 + A/d) = 1.20 times as much: the wave the piston makes sheds height into its tail as it
-# travels, as Guizien & Barthelemy (2002) measured for Goring's procedure at large A/d. Grimshaw's wave of height A
-# holds 7.8 % more than the Boussinesq stroke (wave_maker.py). Before the umbrella scan the top of the Boussinesq
-# crest had no P = 0 row (free_surface.py) and it read 1.042-1.058 A from 5 to 25 d, 10 % narrower than the
-# Boussinesq sech^2 of its height.
+# The bounds are the flume issue's (module docstring). Measured under `pisph` (2026-12-24, commit 21f51b0, 1 rank):
+# A/d = 0.2, Boussinesq: 1.0085 A at 5 d, 2.77 % lost to 25 d, speed 0.9904 sqrt(g (d + A)); A/d = 0.45, Grimshaw:
+# 0.9910 A, 1.26 %, 0.9857; Boussinesq: 1.0059 A, 5.25 %, 0.9738. Earlier runs: docs/validation.md#solitary_flat.
 WAVES = [(0.2, "boussinesq"), (0.45, "grimshaw")]
 
 
@@ -104,8 +93,9 @@ def test_rayleigh_trajectory_keeps_the_large_wave_over_20_depths(solitary):
 def test_the_papers_trajectory_sheds_the_large_wave_that_grimshaws_keeps(solitary):
     # The known limit the cases avoid with wave_maker.theory = "grimshaw" (README, Known limits): at A/d = 0.45 the
     # Boussinesq stroke's wave loses 4.6 % of its height from 5 to 25 d and travels at 0.980 sqrt(g (d + A)),
-    # Grimshaw's keeps it (+0.7 %) at 0.995 (measured above). Bounds: half the measured gaps, 0.026 in h25/h5 and
-    # 0.0075 in speed; the 2026-12-13 runs had gaps of 0.058 and 0.017.
+    # Grimshaw's keeps it (+0.7 %) at 0.995 (2026-12-21, P = 0 on the surface particles; 2026-12-24 under `pisph`:
+    # 5.25 % against 1.26 %, 0.974 against 0.986; docs/validation.md#solitary_flat). Bounds: half the 2026-12-21 gaps,
+    # 0.026 in h25/h5 and 0.0075 in speed; the 2026-12-13 runs had gaps of 0.058 and 0.017.
     def measures(theory):
         amplitude, (h5, t5), (h25, t25) = solitary(0.45, theory)
         return h25 / h5, (2.5 - 0.5) / (t25 - t5) / math.sqrt(9.81 * (DEPTH + amplitude))
