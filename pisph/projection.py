@@ -445,21 +445,20 @@ class Projection:
         with self.timers.stage("operators"):
             rho_new = operators.predicted_density(nl.offsets, nl.indices, p.x, p.z, p.mass, p.kind, self.h,
                                                   self.kernel, n, 0.0)
-            # In the skin under a surface the summation density is short of rho0 by the kernel's truncation, not by
-            # an expansion: there the reference is the truncated lattice's (`free_surface.skin_density`). With rho0,
-            # the correction draws the top rows of still water down (tests/test_free_surface.py). A closed domain
-            # has no skin.
-            reference = rho0 if self._closed else rho0 * skin_density(nl.offsets, nl.indices, p.x, p.z, p.kind,
-                                                                      surface, self._skin_table, self.scene.dx, n)
-            source = (reference - rho_new) / (rho0 * dt * dt)
-            if not self._closed:
-                # The skin's reference is a flat cut lattice's, an estimate where the surface bends or the particles
-                # are disordered. Taken whole each step, its error became motion that the next projection answered
-                # with work: the collapse rose above its initial energy (tests/test_dam_break.py). So the skin takes
-                # the share skin_correction of its error a step.
-                source = np.where(reference < rho0, self.scheme.skin_correction * source, source)
+            if self._closed:  # no skin
+                source = self._compatible((rho0 - rho_new) / (rho0 * dt * dt), p, n, surface)
             else:
-                source = self._compatible(source, p, n, surface)
+                # In the skin under a surface the summation density is short of rho0 by the kernel's truncation, not
+                # by an expansion: there the reference is the truncated lattice's (`free_surface.skin_density`). With
+                # rho0, the correction draws the top rows of still water down (tests/test_free_surface.py).
+                reference = rho0 * skin_density(nl.offsets, nl.indices, p.x, p.z, p.kind, surface, self._skin_table,
+                                                self.scene.dx, n)
+                source = (reference - rho_new) / (rho0 * dt * dt)
+                # That reference is a flat cut lattice's, an estimate where the surface bends or the particles are
+                # disordered. Taken whole each step, its error became motion that the next projection answered with
+                # work: the collapse rose above its initial energy (tests/test_dam_break.py). So the skin takes the
+                # share skin_correction of its error a step.
+                source = np.where(reference < rho0, self.scheme.skin_correction * source, source)
             weight_sum, wall_constant = wall_weights(nl.offsets, nl.indices, p.x, p.z, p.u, p.w, p.kind, p.normal_x,
                                                      p.normal_z, rho0, 0.0, dt, self.h, self.kernel,
                                                      np.zeros(len(p)), np.zeros(len(p)))

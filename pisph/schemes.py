@@ -101,12 +101,9 @@ class Scheme:
                 raise SceneError(f"{where}: {key} must be one of {choices}, got {value!r}")
         if (self.density_relaxation is None) != (self.ppe_source != "density_invariant"):
             raise SceneError(f"{where}: density_relaxation goes with ppe_source = 'density_invariant' (and only there)")
-        if (self.correction_rtol is None) != (self.ppe_source != "divergence_free"):
-            raise SceneError(f"{where}: correction_rtol goes with ppe_source = 'divergence_free' (and only there)")
-        if (self.correction_max_it is None) != (self.ppe_source != "divergence_free"):
-            raise SceneError(f"{where}: correction_max_it goes with ppe_source = 'divergence_free' (and only there)")
-        if (self.skin_correction is None) != (self.ppe_source != "divergence_free"):
-            raise SceneError(f"{where}: skin_correction goes with ppe_source = 'divergence_free' (and only there)")
+        for key in ("correction_rtol", "correction_max_it", "skin_correction"):  # the density correction's
+            if (getattr(self, key) is None) != (self.ppe_source != "divergence_free"):
+                raise SceneError(f"{where}: {key} goes with ppe_source = 'divergence_free' (and only there)")
         if (self.noise_damping is None) != (self.operator_positions != "filtered"):
             raise SceneError(f"{where}: noise_damping goes with operator_positions = 'filtered' (and only there)")
         if self.operator_positions != "predicted" and self.position_update != "projected":
