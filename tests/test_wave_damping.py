@@ -38,12 +38,10 @@ def _decay(positions: str) -> tuple[float, float]:
 
 @pytest.mark.slow  # a validation run (30-90 s): the default suite keeps under 10 minutes
 def test_filtered_positions_keep_the_wave_the_papers_damp_it():
-    # measured (1 rank, A/d = 0.2, courant 0.2, the case's divergence-free source and corrected
-    # Laplacian): filtered: crest 1.009 A at 5 d, decay -0.03 % over 20 d (2026-12-21, the local fit as <u*>;
-    # with a Shepard average 1.007 A, 0.8 %); predicted: 0.967 A, decay
-    # 9.9 % (with the density-invariant source: 1.003 A, 2.9 %; 0.964 A, 12.2 %). The 5 % bound holds for "filtered" with room
-    # (the physical laminar decay, Keulegan, is 1.4 % here); "predicted" must lose at least twice
-    # as much, or the mechanism the option is built on is not there.
+    # Under `pisph` (1 rank, A/d = 0.2, d/10, courant 0.2; 2026-12-24, commit 5932861): filtered 1.0090 A at 5 d,
+    # 2.95 % lower after 20 d; predicted 0.9675 A, 11.97 %. The 5 % bound holds for "filtered" (the physical
+    # laminar decay, Keulegan, is 1.4 % here); "predicted" must lose at least twice as much, or the mechanism the
+    # option is built on is not there. Earlier runs: docs/validation.md ("The surface condition", "Schemes").
     height, decay = _decay("filtered")
     assert height == pytest.approx(1.0, abs=0.03)
     assert abs(decay) < 0.05  # neither lost nor gained
