@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 DEPTH = 0.1
-GAUGES = ("x5d", "x10d", "x15d", "x20d", "x25d")
+GAUGES = ("x5d", "x10d", "x15d", "x20d", "x25d")  # the case's column gauges, 5 to 25 d from the piston's start
 
 
 def main() -> None:
@@ -53,11 +53,12 @@ def main() -> None:
     sim.close()
     crests = {name: crest(records["time"], records["gauges"][name]) for name in GAUGES}
     (h5, t5), (h25, t25) = crests["x5d"], crests["x25d"]
+    where = {gauge.name: gauge.x for gauge in scene.instruments.gauges}
     result = {**stamp(), "scheme": args.scheme, "changes": changes, "ratio": args.ratio, "theory": args.theory,
               "per_depth": args.per_depth, "courant": args.courant, "steps": sim.step_count,
               "crest_over_A": {name: height / amplitude for name, (height, _) in crests.items()},
               "lost_5_to_25d": 1.0 - h25 / h5,
-              "speed_over_sqrt_g_d_plus_A": (2.5 - 0.5) / (t25 - t5) / math.sqrt(9.81 * (DEPTH + amplitude))}
+              "speed_over_sqrt_g_d_plus_A": (where["x25d"] - where["x5d"]) / (t25 - t5) / math.sqrt(9.81 * (DEPTH + amplitude))}
     if sim.decomposition.rank != 0:
         return
     label = args.scheme + (f" {changes}" if changes else "")

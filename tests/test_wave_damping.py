@@ -41,7 +41,7 @@ def test_filtered_positions_keep_the_wave_the_papers_damp_it():
     # Under `pisph` (1 rank, A/d = 0.2, d/10, courant 0.2; 2026-12-24, commit 5932861): filtered 1.0090 A at 5 d,
     # 2.95 % lower after 20 d; predicted 0.9675 A, 11.97 %. The 5 % bound holds for "filtered" (the physical
     # laminar decay, Keulegan, is 1.4 % here); "predicted" must lose at least twice as much, or the mechanism the
-    # option is built on is not there. Earlier runs: docs/validation.md ("The surface condition", "Schemes").
+    # option is built on is not there. Earlier runs: docs/validation.md#solitary_flat.
     height, decay = _decay("filtered")
     assert height == pytest.approx(1.0, abs=0.03)
     assert abs(decay) < 0.05  # neither lost nor gained
