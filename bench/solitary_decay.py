@@ -54,15 +54,17 @@ def main() -> None:
     crests = {name: crest(records["time"], records["gauges"][name]) for name in GAUGES}
     (h5, t5), (h25, t25) = crests["x5d"], crests["x25d"]
     where = {gauge.name: gauge.x for gauge in scene.instruments.gauges}
+    speed = (where["x25d"] - where["x5d"]) / (t25 - t5)
     result = {**stamp(), "scheme": args.scheme, "changes": changes, "ratio": args.ratio, "theory": args.theory,
               "per_depth": args.per_depth, "courant": args.courant, "steps": sim.step_count,
               "crest_over_A": {name: height / amplitude for name, (height, _) in crests.items()},
               "lost_5_to_25d": 1.0 - h25 / h5,
-              "speed_over_sqrt_g_d_plus_A": (where["x25d"] - where["x5d"]) / (t25 - t5) / math.sqrt(9.81 * (DEPTH + amplitude))}
+              "speed_over_sqrt_g_d_plus_A": speed / math.sqrt(scene.physics.gravity * (DEPTH + amplitude))}
     if sim.decomposition.rank != 0:
         return
     label = args.scheme + (f" {changes}" if changes else "")
-    print(f"{label}, A/d {args.ratio} {args.theory}, d/{args.per_depth}, courant {args.courant}, {sim.step_count} steps")
+    print(f"{label}, A/d {args.ratio} {args.theory}, d/{args.per_depth}, courant {args.courant}, "
+          f"{sim.step_count} steps")
     print("crest / A at " + ", ".join(f"{name[1:]} {value:.4f}" for name, value in result["crest_over_A"].items()))
     print(f"lost from 5 to 25 d {100 * result['lost_5_to_25d']:.2f} %, speed "
           f"{result['speed_over_sqrt_g_d_plus_A']:.4f} sqrt(g (d + A))")
